@@ -15,6 +15,13 @@ target_link_libraries(spinodal_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
 set(SPINODAL_OPT_FLAGS -O3 -fno-math-errno)
 if(SPINODAL_NATIVE)
   list(APPEND SPINODAL_OPT_FLAGS -march=native)
+  # GCC keeps to 256-bit vectors on AVX-512 machines unless told otherwise; the pair
+  # loops are arithmetic-bound and gain from the full width.
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-mprefer-vector-width=512 SPINODAL_HAS_VECTOR_WIDTH_FLAG)
+  if(SPINODAL_HAS_VECTOR_WIDTH_FLAG)
+    list(APPEND SPINODAL_OPT_FLAGS -mprefer-vector-width=512)
+  endif()
 endif()
 target_compile_options(spinodal_engine PRIVATE -Wall -Wextra -Wpedantic -Wshadow ${SPINODAL_OPT_FLAGS})
 list(JOIN SPINODAL_OPT_FLAGS " " SPINODAL_FLAGS_STRING)

@@ -58,7 +58,7 @@ std::array<double, 3> CellGrid::cell_origin(int c) const {
 }
 
 void CellGrid::neighbour_cells(int c, double radius, bool use_target_hmax,
-                               std::vector<NeighbourCell>& out) const {
+                               std::vector<NeighbourCell>& out, bool half_shell) const {
   out.clear();
   const int ic[3] = {c / (nc_[1] * nc_[2]), (c / nc_[2]) % nc_[1], c % nc_[2]};
   int k[3];
@@ -75,6 +75,7 @@ void CellGrid::neighbour_cells(int c, double radius, bool use_target_hmax,
       const int jy = ((jy_raw % nc_[1]) + nc_[1]) % nc_[1];
       const double sy = static_cast<double>((jy_raw - jy) / nc_[1]) * box_[1];
       for (int dz = -k[2]; dz <= k[2]; ++dz) {
+        if (half_shell && (dx < 0 || (dx == 0 && (dy < 0 || (dy == 0 && dz < 0))))) continue;
         const double gz = std::max(0, std::abs(dz) - 1) * cs_[2];
         const double dmin2 = gx * gx + gy * gy + gz * gz;
         if (dmin2 >= r2) continue;

@@ -1,5 +1,7 @@
 #include "spinodal/forces.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -11,15 +13,30 @@ namespace spinodal {
 
 namespace {
 
-// The particles that can interact with some particle of one cell (within the larger of
-// the cell's largest h and their own h of the cell's box), shifted to the right periodic
-// image and copied into contiguous arrays: every particle of the cell then streams
-// through them in one long vectorised loop.
+// Where one thread adds its sums: the particle arrays for thread 0, scratch for the
+// others (summed into the particle arrays at the end of the pass).
+struct ForceSums {
+  double *ax, *ay, *az, *dudt, *div, *vsig;
+};
+
+// The particles of one cell and of the half shell of cells after it (cell_grid.hpp),
+// restricted to those that can interact with some particle of the cell (within the
+// larger of the cell's largest h and their own h of the cell's box), shifted to the
+// right periodic image and copied into contiguous arrays: every particle of the cell
+// then streams through them in one long vectorised loop. The cell's own particles come
+// first, in order. The a*, dudt, div and vsig arrays collect what the pairs give to the
+// buffered particles, added to their sums once the cell is done.
 struct ForceBuffer {
+  std::vector<std::size_t> index;
   std::vector<double> x, y, z, vx, vy, vz, m, h, inv_h, rho, inv_rho, pf, c, T;
+  std::vector<double> ax, ay, az, dudt, div, vsig;
   void clear() {
+    index.clear();
     for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &m, &h, &inv_h, &rho, &inv_rho, &pf, &c, &T})
       v->clear();
+  }
+  void zero_sums() {
+    for (auto* v : {&ax, &ay, &az, &dudt, &div, &vsig}) v->assign(x.size(), 0.0);
   }
 };
 
@@ -35,7 +52,9 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
       const double yj = p.pos.y()[j] + nc.shift[1];
       const double zj = p.pos.z()[j] + nc.shift[2];
       const double reach = std::max(h_cell, p.h[j]);
+      // The cell's own particles always pass (gap 0), so they stay first and in order.
       if (grid.gap2(lo.data(), xj, yj, zj) >= reach * reach) continue;
+      b.index.push_back(j);
       b.x.push_back(xj);
       b.y.push_back(yj);
       b.z.push_back(zj);
@@ -52,92 +71,162 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
       b.T.push_back(p.T[j]);
     }
   }
+  b.zero_sums();
+}
+
+// Every pair once (Newton's third law): particle i of the cell against the buffered
+// particles after it. Each side's terms come from the same per-pair functions with the
+// roles of i and j swapped; the compiler shares what the two have in common.
+template <bool kMomentum, bool kViscosity, bool kConduction>
+void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params& params,
+                const double* pf, const double* inv_h, ForceBuffer& b, ForceSums& out) {
+  const double alpha = params.alpha_visc;
+  const double kappa0 = params.kappa0;
+  const std::size_t nb = b.x.size();
+  const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
+  const double *bvx = b.vx.data(), *bvy = b.vy.data(), *bvz = b.vz.data();
+  const double *bm = b.m.data(), *bh = b.h.data(), *binv_h = b.inv_h.data();
+  const double *brho = b.rho.data(), *binv_rho = b.inv_rho.data();
+  const double *bpf = b.pf.data(), *bc = b.c.data(), *bT = b.T.data();
+  double *jax = b.ax.data(), *jay = b.ay.data(), *jaz = b.az.data();
+  double *jdudt = b.dudt.data(), *jdiv = b.div.data(), *jvsig = b.vsig.data();
+  const std::size_t first = grid.cell_begin(cell);
+  for (std::size_t i = first; i < grid.cell_end(cell); ++i) {
+    const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
+    const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i], vzi = p.vel_pred.z()[i];
+    const double m_i = p.mass[i], hi2 = p.h[i] * p.h[i], inv_hi = inv_h[i];
+    const double rho_i = p.rho[i], pf_i = pf[i], c_i = p.c[i], T_i = p.T[i];
+    const double kappa_i = kappa0 * rho_i, inv_rho_i = 1.0 / rho_i;
+    double ax = 0.0, ay = 0.0, az = 0.0, dudt = 0.0, div = 0.0;
+    double vsig_max = 2.0 * c_i;
+    // Branch-free so that it vectorises: kernels vanish beyond their support.
+    // r_ij = x_i - (x_j + shift); the loop starts after i's own place in the buffer.
+#pragma omp simd reduction(+ : ax, ay, az, dudt, div) reduction(max : vsig_max)
+    for (std::size_t k = i - first + 1; k < nb; ++k) {
+      const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      const double r = std::sqrt(r2);
+      const double inv_r = r2 > 0.0 ? 1.0 / r : 0.0;
+      const double F_i = kernel_gradient_factor(r * inv_hi, inv_hi);
+      const double F_j = kernel_gradient_factor(r * binv_h[k], binv_h[k]);
+      const double F_bar = 0.5 * (F_i + F_j);
+      const double dvx = vxi - bvx[k], dvy = vyi - bvy[k], dvz = vzi - bvz[k];
+      const double v_dot_r = dvx * dx + dvy * dy + dvz * dz;  // the same seen from j
+      const double m_j = bm[k];
+      double s_i = 0.0, s_j = 0.0, du_i = 0.0, du_j = 0.0;
+      if constexpr (kMomentum) {
+        s_i += pressure_acceleration_factor(m_j, pf_i, bpf[k], F_i, F_j);
+        s_j += pressure_acceleration_factor(m_i, bpf[k], pf_i, F_j, F_i);
+        div += m_j * F_i * v_dot_r;
+        jdiv[k] += m_i * F_j * v_dot_r;
+        du_i += work_term(m_j, pf_i, F_i, v_dot_r);
+        du_j += work_term(m_i, bpf[k], F_j, v_dot_r);
+        const double in_range = r2 < std::max(hi2, bh[k] * bh[k]) ? 1.0 : 0.0;
+        const double w = approach_speed(v_dot_r, inv_r);
+        const double v_sig = c_i + bc[k] - 3.0 * w;
+        vsig_max = std::max(vsig_max, in_range * v_sig);
+        jvsig[k] = std::max(jvsig[k], in_range * v_sig);
+        if constexpr (kViscosity) {
+          const double pi = gadget2_viscosity(alpha, w, v_sig, rho_i, brho[k]);
+          s_i += viscous_acceleration_factor(m_j, pi, F_bar);
+          s_j += viscous_acceleration_factor(m_i, pi, F_bar);
+          du_i += viscous_heating(m_j, pi, F_bar, v_dot_r);
+          du_j += viscous_heating(m_i, pi, F_bar, v_dot_r);
+        }
+      }
+      if constexpr (kConduction) {
+        const double kappa_j = kappa0 * brho[k];
+        du_i += conduction_term(m_j, inv_rho_i, binv_rho[k], kappa_i, kappa_j, T_i, bT[k], F_bar);
+        du_j += conduction_term(m_i, binv_rho[k], inv_rho_i, kappa_j, kappa_i, bT[k], T_i, F_bar);
+      }
+      // r_ji = -r_ij.
+      ax += s_i * dx;
+      ay += s_i * dy;
+      az += s_i * dz;
+      jax[k] -= s_j * dx;
+      jay[k] -= s_j * dy;
+      jaz[k] -= s_j * dz;
+      dudt += du_i;
+      jdudt[k] += du_j;
+    }
+    const std::size_t li = i - first;  // i's own sums live in the buffer too
+    jax[li] += ax;
+    jay[li] += ay;
+    jaz[li] += az;
+    jdudt[li] += dudt;
+    jdiv[li] += div;
+    jvsig[li] = std::max(jvsig[li], vsig_max);
+  }
+  for (std::size_t k = 0; k < nb; ++k) {
+    const std::size_t j = b.index[k];
+    out.ax[j] += jax[k];
+    out.ay[j] += jay[k];
+    out.az[j] += jaz[k];
+    out.dudt[j] += jdudt[k];
+    out.div[j] += jdiv[k];
+    out.vsig[j] = std::max(out.vsig[j], jvsig[k]);
+  }
 }
 
 template <bool kMomentum, bool kViscosity, bool kConduction>
 void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
   const int n_cells = grid.n_cells();
+  const std::size_t n = p.n;
   // Per-particle factors once per pass, not once per pair: f P / rho^2 and 1/h.
-  p.scratch_pf.resize(p.n);
-  p.scratch_inv_h.resize(p.n);
+  p.scratch_pf.resize(n);
+  p.scratch_inv_h.resize(n);
   double* pf = p.scratch_pf.data();
   double* inv_h = p.scratch_inv_h.data();
-  for (std::size_t i = 0; i < p.n; ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     pf[i] = p.f[i] * p.P[i] / (p.rho[i] * p.rho[i]);
     inv_h[i] = 1.0 / p.h[i];
   }
-  const double alpha = params.alpha_visc;
-  const double kappa0 = params.kappa0;
   const double radius = grid.global_hmax();
+  int n_threads = 1;
 
 #pragma omp parallel
   {
+#pragma omp single
+    {
+      // Six sums per particle for every thread after the first.
+      n_threads = omp_get_num_threads();
+      p.scratch_thread_sums.resize(6 * n * static_cast<std::size_t>(n_threads - 1));
+    }
+    const int t = omp_get_thread_num();
+    ForceSums out{};
+    if (t == 0) {
+      out = {p.acc.x(), p.acc.y(), p.acc.z(), p.dudt.data(), p.drho_dt.data(), p.vsig.data()};
+    } else {
+      double* s = p.scratch_thread_sums.data() + 6 * n * static_cast<std::size_t>(t - 1);
+      out = {s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n};
+    }
+    for (double* a : {out.ax, out.ay, out.az, out.dudt, out.div, out.vsig})
+      std::fill(a, a + n, 0.0);
+
     std::vector<NeighbourCell> cells;
     ForceBuffer b;
 #pragma omp for schedule(dynamic, 4)
     for (int cell = 0; cell < n_cells; ++cell) {
       if (grid.cell_begin(cell) == grid.cell_end(cell)) continue;
-      grid.neighbour_cells(cell, radius, true, cells);
+      grid.neighbour_cells(cell, radius, true, cells, /*half_shell=*/true);
       fill_buffer(p, grid, cell, cells, pf, inv_h, b);
-      const std::size_t nb = b.x.size();
-      const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
-      const double *bvx = b.vx.data(), *bvy = b.vy.data(), *bvz = b.vz.data();
-      const double *bm = b.m.data(), *bh = b.h.data(), *binv_h = b.inv_h.data();
-      const double *brho = b.rho.data(), *binv_rho = b.inv_rho.data();
-      const double *bpf = b.pf.data(), *bc = b.c.data(), *bT = b.T.data();
-      for (std::size_t i = grid.cell_begin(cell); i < grid.cell_end(cell); ++i) {
-        const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
-        const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i], vzi = p.vel_pred.z()[i];
-        const double hi2 = p.h[i] * p.h[i], inv_hi = inv_h[i];
-        const double rho_i = p.rho[i], pf_i = pf[i], c_i = p.c[i], T_i = p.T[i];
-        const double kappa_i = kappa0 * rho_i, inv_rho_i = 1.0 / rho_i;
-        double ax = 0.0, ay = 0.0, az = 0.0, dudt = 0.0, div = 0.0;
-        double vsig_max = 2.0 * c_i;
-        // Branch-free so that it vectorises: kernels vanish beyond their support, and
-        // the self pair (r = 0) contributes nothing. r_ij = x_i - (x_j + shift).
-#pragma omp simd reduction(+ : ax, ay, az, dudt, div) reduction(max : vsig_max)
-        for (std::size_t k = 0; k < nb; ++k) {
-          const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
-          const double r2 = dx * dx + dy * dy + dz * dz;
-          const double r = std::sqrt(r2);
-          const double inv_r = r2 > 0.0 ? 1.0 / r : 0.0;
-          const double F_i = kernel_gradient_factor(r * inv_hi, inv_hi);
-          const double F_j = kernel_gradient_factor(r * binv_h[k], binv_h[k]);
-          const double F_bar = 0.5 * (F_i + F_j);
-          const double dvx = vxi - bvx[k], dvy = vyi - bvy[k], dvz = vzi - bvz[k];
-          const double v_dot_r = dvx * dx + dvy * dy + dvz * dz;
-          double s = 0.0;
-          if constexpr (kMomentum) {
-            s += pressure_acceleration_factor(bm[k], pf_i, bpf[k], F_i, F_j);
-            div += bm[k] * F_i * v_dot_r;
-            dudt += work_term(bm[k], pf_i, F_i, v_dot_r);
-            const double in_range = r2 < std::max(hi2, bh[k] * bh[k]) ? 1.0 : 0.0;
-            const double w = approach_speed(v_dot_r, inv_r);
-            const double v_sig = c_i + bc[k] - 3.0 * w;
-            vsig_max = std::max(vsig_max, in_range * v_sig);
-            if constexpr (kViscosity) {
-              const double pi = gadget2_viscosity(alpha, w, v_sig, rho_i, brho[k]);
-              s += viscous_acceleration_factor(bm[k], pi, F_bar);
-              dudt += viscous_heating(bm[k], pi, F_bar, v_dot_r);
-            }
-          }
-          if constexpr (kConduction) {
-            dudt += conduction_term(bm[k], inv_rho_i, binv_rho[k], kappa_i, kappa0 * brho[k], T_i,
-                                    bT[k], F_bar);
-          }
-          ax += s * dx;
-          ay += s * dy;
-          az += s * dz;
-        }
-        p.acc.x()[i] = ax;
-        p.acc.y()[i] = ay;
-        p.acc.z()[i] = az;
-        p.dudt[i] = dudt;
-        p.vsig[i] = vsig_max;
-        // Continuity with grad-h: drho/dt = f_i sum_j m_j v_ij . grad_i W_ij(h_i); used to
-        // predict h for the next density pass.
-        p.drho_dt[i] = p.f[i] * div;
+      cell_pairs<kMomentum, kViscosity, kConduction>(p, cell, grid, params, pf, inv_h, b, out);
+    }
+    // (The implicit barrier of the loop: every thread's sums are complete.)
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int u = 1; u < n_threads; ++u) {
+        const double* s = p.scratch_thread_sums.data() + 6 * n * static_cast<std::size_t>(u - 1);
+        p.acc.x()[i] += s[i];
+        p.acc.y()[i] += s[n + i];
+        p.acc.z()[i] += s[2 * n + i];
+        p.dudt[i] += s[3 * n + i];
+        p.drho_dt[i] += s[4 * n + i];
+        p.vsig[i] = std::max(p.vsig[i], s[5 * n + i]);
       }
+      // Continuity with grad-h: drho/dt = f_i sum_j m_j v_ij . grad_i W_ij(h_i); used to
+      // predict h for the next density pass.
+      p.drho_dt[i] *= p.f[i];
     }
   }
 }

@@ -281,7 +281,7 @@ std::size_t Simulation::memory_bytes() const {
     bytes += v->capacity() * sizeof(double);
   for (const auto* v :
        {&p_.mass, &p_.u, &p_.u_pred, &p_.h, &p_.rho, &p_.f, &p_.P, &p_.T, &p_.c, &p_.dudt, &p_.vsig,
-        &p_.drho_dt, &p_.scratch_pf, &p_.scratch_inv_h, &scratch_})
+        &p_.drho_dt, &p_.scratch_pf, &p_.scratch_inv_h, &p_.scratch_thread_sums, &scratch_})
     bytes += v->capacity() * sizeof(double);
   bytes += (p_.id.capacity() + order_.capacity() + scratch_id_.capacity()) * sizeof(std::int64_t);
   return bytes + grid_.memory_bytes();

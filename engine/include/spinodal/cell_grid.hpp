@@ -69,8 +69,11 @@ class CellGrid {
   // Cells within `radius` of cell c (box to box). If `use_target_hmax`, a cell c' is
   // also kept when it lies within its own largest h of c (the force loop needs every
   // pair with r < max(h_i, h_j)); `radius` must then cover the global largest h.
-  void neighbour_cells(int c, double radius, bool use_target_hmax,
-                       std::vector<NeighbourCell>& out) const;
+  // With `half_shell`, only cell c itself (first) and the offsets that are positive in
+  // lexicographic order are kept: every pair of cell images is then listed exactly once,
+  // for the pair-symmetric force loop.
+  void neighbour_cells(int c, double radius, bool use_target_hmax, std::vector<NeighbourCell>& out,
+                       bool half_shell = false) const;
 
  private:
   std::array<double, 3> box_{};

@@ -1,9 +1,10 @@
 // The force pass: accelerations (eq. 6 plus viscosity) and du/dt (eq. 8, viscous heating,
 // conduction eqs. 9-10) from every pair with r_ij < max(h_i, h_j).
 //
-// Each particle gathers its own sums (every pair is visited from both sides), so threads
-// never write to the same particle and no atomics are needed. Modules switched off are
-// compiled out of the loop.
+// Every pair is visited once and gives to both sides (Newton's third law), which halves
+// the pair work. Each thread adds into its own sums (the particle arrays for the first,
+// scratch for the others), summed at the end of the pass, so no atomics are needed.
+// Modules switched off are compiled out of the loop.
 #pragma once
 
 #include "spinodal/cell_grid.hpp"

@@ -44,6 +44,8 @@ struct Particles {
   // Scratch of the force pass (f P / rho^2 and 1/h per particle), kept to avoid
   // allocating every step.
   std::vector<double> scratch_pf, scratch_inv_h;
+  // The force sums of every thread after the first (forces.cpp), six arrays of N each.
+  std::vector<double> scratch_thread_sums;
 
   void resize(std::size_t n_particles);
 };
