@@ -1,5 +1,7 @@
 #include "spinodal/density.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -173,13 +175,143 @@ HSolution solve_smoothing_length(const Candidates& cand, double h_guess, double 
   return {SolveStatus::converged, h, s.rho, s.drho_dh, 200};
 }
 
+// The particles of a cell and of the half shell of cells after it that lie within
+// max(cell's largest h, their own h) of the cell's box, shifted and contiguous, with
+// their index and the sums the pairs give them (as in the force pass).
+struct PairBuffer {
+  std::vector<std::size_t> index;
+  std::vector<double> x, y, z, m, inv_h, rho, drho_dh;
+  void clear() {
+    index.clear();
+    for (auto* v : {&x, &y, &z, &m, &inv_h}) v->clear();
+  }
+};
+
+void fill_pair_buffer(const Particles& p, const CellGrid& grid, int c, const double* inv_h,
+                      const std::vector<NeighbourCell>& cells, PairBuffer& b) {
+  b.clear();
+  const auto lo = grid.cell_origin(c);
+  const double h_cell = grid.cell_hmax(c);
+  for (const NeighbourCell& nc : cells) {
+    for (std::size_t j = nc.begin; j < nc.end; ++j) {
+      const double xj = p.pos.x()[j] + nc.shift[0];
+      const double yj = p.pos.y()[j] + nc.shift[1];
+      const double zj = p.pos.z()[j] + nc.shift[2];
+      const double reach = std::max(h_cell, p.h[j]);
+      if (grid.gap2(lo.data(), xj, yj, zj) >= reach * reach) continue;
+      b.index.push_back(j);
+      b.x.push_back(xj);
+      b.y.push_back(yj);
+      b.z.push_back(zj);
+      b.m.push_back(p.mass[j]);
+      b.inv_h.push_back(inv_h[j]);
+    }
+  }
+  b.rho.assign(b.x.size(), 0.0);
+  b.drho_dh.assign(b.x.size(), 0.0);
+}
+
+// The kernel sums of one pair from q = r/h: w(q) and 3 w + q dw/dq, in units of
+// norm h^-3 and -norm h^-4 (kernel.hpp), branch-free (zero for q >= 1).
+struct KernelSums {
+  double w, dh;
+};
+inline KernelSums kernel_sums(double q) {
+  const double t = std::max(1.0 - q, 0.0);
+  const double t2 = t * t;
+  const double t5 = t2 * t2 * t;
+  const double w = t5 * t * (1.0 + 6.0 * q + (35.0 / 3.0) * q * q);
+  return {w, 3.0 * w - (56.0 / 3.0) * q * q * (1.0 + 5.0 * q) * t5};
+}
+
+// rho_i(h_i) and drho_i/dh_i at the present h of every particle, every pair once: the
+// pass that serves almost every step, since h was predicted from continuity. Writes
+// p.rho and (in units of -norm h^-4, scaled below) the h derivative into `drho_dh`.
+void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
+                          std::vector<double>& thread_sums) {
+  const std::size_t n = p.n;
+  const int n_cells = grid.n_cells();
+  std::vector<double>& inv_h = p.scratch_pf;  // free until the force pass
+  inv_h.resize(n);
+  for (std::size_t i = 0; i < n; ++i) inv_h[i] = 1.0 / p.h[i];
+  drho_dh.resize(n);
+  int n_threads = 1;
+#pragma omp parallel
+  {
+#pragma omp single
+    {
+      n_threads = omp_get_num_threads();
+      thread_sums.resize(2 * n * static_cast<std::size_t>(n_threads - 1));
+    }
+    const int t = omp_get_thread_num();
+    double* sum_w = t == 0 ? p.rho.data() : thread_sums.data() + 2 * n * (t - 1);
+    double* sum_dh = t == 0 ? drho_dh.data() : sum_w + n;
+    std::fill(sum_w, sum_w + n, 0.0);
+    std::fill(sum_dh, sum_dh + n, 0.0);
+    std::vector<NeighbourCell> cells;
+    PairBuffer b;
+    // Static round-robin chunks: each thread's sums, and so the result, are the same
+    // bits on every run with the same number of threads.
+#pragma omp for schedule(static, 4)
+    for (int c = 0; c < n_cells; ++c) {
+      if (grid.cell_begin(c) == grid.cell_end(c)) continue;
+      grid.neighbour_cells(c, grid.global_hmax(), true, cells, /*half_shell=*/true);
+      fill_pair_buffer(p, grid, c, inv_h.data(), cells, b);
+      const std::size_t nb = b.x.size();
+      const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
+      const double *bm = b.m.data(), *binv_h = b.inv_h.data();
+      double *jw = b.rho.data(), *jdh = b.drho_dh.data();
+      const std::size_t first = grid.cell_begin(c);
+      for (std::size_t i = first; i < grid.cell_end(c); ++i) {
+        const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
+        const double m_i = p.mass[i], inv_hi = inv_h[i];
+        // The self term, W(0, h_i) m_i: w(0) = 1, 3 w + q dw/dq = 3.
+        double w_i = m_i, dh_i = 3.0 * m_i;
+#pragma omp simd reduction(+ : w_i, dh_i)
+        for (std::size_t k = i - first + 1; k < nb; ++k) {
+          const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const KernelSums si = kernel_sums(r * inv_hi);
+          const KernelSums sj = kernel_sums(r * binv_h[k]);
+          w_i += bm[k] * si.w;
+          dh_i += bm[k] * si.dh;
+          jw[k] += m_i * sj.w;
+          jdh[k] += m_i * sj.dh;
+        }
+        jw[i - first] += w_i;
+        jdh[i - first] += dh_i;
+      }
+      for (std::size_t k = 0; k < nb; ++k) {
+        sum_w[b.index[k]] += jw[k];
+        sum_dh[b.index[k]] += jdh[k];
+      }
+    }
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int u = 1; u < n_threads; ++u) {
+        const double* s = thread_sums.data() + 2 * n * (u - 1);
+        p.rho[i] += s[i];
+        drho_dh[i] += s[n + i];
+      }
+      const double inv_h3 = inv_h[i] * inv_h[i] * inv_h[i];
+      p.rho[i] *= kWendlandC4Norm * inv_h3;
+      drho_dh[i] *= -kWendlandC4Norm * inv_h3 * inv_h[i];
+    }
+  }
+}
+
 }  // namespace
 
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance) {
-  long iterations = 0, wide = 0;
-  long too_wide = -1;  // a particle whose h would exceed half the box
+  // First the sums at the present (predicted) h, pair-symmetric; then a Newton solve,
+  // cell by cell, for the particles whose kernel does not yet hold N_ngb masses.
+  std::vector<double>& drho_dh = p.scratch_inv_h;  // free until the force pass
+  density_at_present_h(p, grid, drho_dh, p.scratch_thread_sums);
+  constexpr double k4pi3 = 4.0 * kPi / 3.0;
+  long iterations = static_cast<long>(p.n), wide = 0;
+  long too_wide = -1;  // a particle whose h would exceed the box
   const int n_cells = grid.n_cells();
-  const double half_box = 0.5 * std::min({grid.box()[0], grid.box()[1], grid.box()[2]});
+  const double box_min = std::min({grid.box()[0], grid.box()[1], grid.box()[2]});
 #pragma omp parallel reduction(+ : iterations, wide) reduction(max : too_wide)
   {
     std::vector<NeighbourCell> cells, wide_cells;
@@ -187,33 +319,47 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
     Candidates cand, wide_cand;
 #pragma omp for schedule(dynamic, 4)
     for (int c = 0; c < n_cells; ++c) {
-      if (grid.cell_begin(c) == grid.cell_end(c)) continue;
-      // h was predicted from the continuity equation; the search radius leaves room for
-      // it to grow by another 10 % (more is handled by the slow path below).
-      const double radius = std::min(1.1 * grid.cell_hmax(c), half_box);
-      grid.neighbour_cells(c, radius, false, cells);
-      fill_buffer(p, grid, c, radius, cells, buf);
-      for (std::size_t i = grid.cell_begin(c); i < grid.cell_end(c); ++i) {
-        const double target = n_ngb * p.mass[i];
-        distances_from_buffer(p, i, buf, cand);
-        HSolution sol = solve_smoothing_length(cand, p.h[i], target, radius, h_tolerance);
-        double r_wide = radius;
-        while (sol.status == SolveStatus::needs_wider_search && r_wide < half_box) {
-          // Rare slow path: this particle's h grew past the cell's search radius.
-          ++wide;
-          r_wide = std::min(2.0 * r_wide, half_box);
-          grid.neighbour_cells(c, r_wide, false, wide_cells);
-          gather_candidates(p, grid, i, r_wide, wide_cells, wide_cand);
-          sol = solve_smoothing_length(wide_cand, sol.h, target, r_wide, h_tolerance);
+      const std::size_t begin = grid.cell_begin(c), end = grid.cell_end(c);
+      auto converged = [&](std::size_t i) {
+        const double h = p.h[i], target = n_ngb * p.mass[i];
+        return std::abs(k4pi3 * h * h * h * p.rho[i] - target) <= h_tolerance * target;
+      };
+      bool all_converged = true;
+      for (std::size_t i = begin; i < end && all_converged; ++i) all_converged = converged(i);
+      if (!all_converged) {
+        // h was predicted from continuity; the search radius leaves room for it to grow
+        // by another 10 % (more is handled by the slow path below).
+        const double radius = 1.1 * grid.cell_hmax(c);
+        grid.neighbour_cells(c, radius, false, cells);
+        fill_buffer(p, grid, c, radius, cells, buf);
+        for (std::size_t i = begin; i < end; ++i) {
+          if (converged(i)) continue;
+          const double target = n_ngb * p.mass[i];
+          distances_from_buffer(p, i, buf, cand);
+          HSolution sol = solve_smoothing_length(cand, p.h[i], target, radius, h_tolerance);
+          double r_wide = radius;
+          while (sol.status == SolveStatus::needs_wider_search && r_wide < box_min) {
+            // Rare slow path: this particle's h grew past the cell's search radius. A
+            // kernel wider than half the box sees several images of a neighbour (and
+            // of itself); neighbour_cells lists every one of them.
+            ++wide;
+            r_wide = std::min(2.0 * r_wide, box_min);
+            grid.neighbour_cells(c, r_wide, false, wide_cells);
+            gather_candidates(p, grid, i, r_wide, wide_cells, wide_cand);
+            sol = solve_smoothing_length(wide_cand, sol.h, target, r_wide, h_tolerance);
+            iterations += sol.iterations;
+          }
           iterations += sol.iterations;
+          if (sol.status == SolveStatus::needs_wider_search)
+            too_wide = std::max(too_wide, static_cast<long>(i));
+          p.h[i] = sol.h;
+          p.rho[i] = sol.rho;
+          drho_dh[i] = sol.drho_dh;
         }
-        iterations += sol.iterations;
-        if (sol.status == SolveStatus::needs_wider_search)
-          too_wide = std::max(too_wide, static_cast<long>(i));
-        p.h[i] = sol.h;
-        p.rho[i] = sol.rho;
+      }
+      for (std::size_t i = begin; i < end; ++i) {
         // Eq. 7; f = 1 for a particle whose density does not depend on h.
-        const double denom = 1.0 + sol.h / (3.0 * sol.rho) * sol.drho_dh;
+        const double denom = 1.0 + p.h[i] / (3.0 * p.rho[i]) * drho_dh[i];
         p.f[i] = (denom > 0.0) ? 1.0 / denom : 1.0;
       }
     }

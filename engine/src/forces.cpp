@@ -205,7 +205,9 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
 
     std::vector<NeighbourCell> cells;
     ForceBuffer b;
-#pragma omp for schedule(dynamic, 4)
+    // Static round-robin chunks: each thread's sums, and so the result, are the same
+    // bits on every run with the same number of threads.
+#pragma omp for schedule(static, 4)
     for (int cell = 0; cell < n_cells; ++cell) {
       if (grid.cell_begin(cell) == grid.cell_end(cell)) continue;
       grid.neighbour_cells(cell, radius, true, cells, /*half_shell=*/true);

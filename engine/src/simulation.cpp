@@ -139,9 +139,9 @@ void Simulation::compute_state() {
     const DensityStats s = compute_density(p_, grid_, params_.n_ngb, params_.h_tolerance);
     if (s.too_wide >= 0)
       throw NumericalFailure(p_.id[s.too_wide], "h", p_.h[s.too_wide], time_,
-                             "the smoothing length for n_ngb neighbours exceeds half the box "
-                             "(a dilute vapour at low N): use more particles or a smaller "
-                             "n_ngb");
+                             "the smoothing length for n_ngb neighbours exceeds the box (the "
+                             "whole box holds too few particles): use more particles or a "
+                             "smaller n_ngb");
     density_stats_.newton_iterations += s.newton_iterations;
     density_stats_.wide_searches += s.wide_searches;
     grid_.update_cell_hmax(p_.h.data());

@@ -522,7 +522,7 @@ def _cell_text(r: pd.Series) -> str:
     if status == "numerical_error":
         return f"{_QUANTITY_TEXT.get(r['quantity'], r['quantity'])}\nt={r['fail_time']:.2g}"
     if status == "value_error":
-        what = "h>L/2" if "half the box" in str(r["message"]) else "VE"
+        what = "h>L" if "exceeds the box" in str(r["message"]) else "VE"
         t = r["fail_time"]
         return what if not np.isfinite(t) else f"{what}\nt={t:.2g}"
     if status == "timeout":
@@ -564,7 +564,7 @@ def _panel(ax: Any, df: pd.DataFrame, x: str, y: str, xlabel: str, ylabel: str) 
 def plot_stability_map(df: pd.DataFrame, out_pdf: str | os.PathLike[str]) -> tuple[Path, Path]:
     """The three panels as coloured cell maps (PDF at ``out_pdf`` and PNG beside it).
 
-    Colour: the status; text: the failing quantity and time (NumericalError), ``h>L/2``
+    Colour: the status; text: the failing quantity and time (NumericalError), ``h>L``
     or ``VE`` (ValueError), ``TO`` (timeout); black frames mark the study's range.
     """
     import matplotlib as mpl

@@ -1,6 +1,8 @@
 // The optimised density and force loops against a brute-force O(N^2) sum over all
 // particles and all 27 periodic images, on a random set with varied h, masses and
-// velocities in a non-cubic box. They must agree to round-off.
+// velocities in a non-cubic box. They must agree to round-off. A second, sparse set has
+// kernels wider than half the box, which see several images of a neighbour and of
+// themselves (h < L keeps every contributing image among the 27).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -14,10 +16,11 @@
 
 using namespace spinodal;
 
-int main() {
-  const std::size_t n = 800;
-  const std::array<double, 3> box = {1.0, 0.8, 1.2};
-  std::mt19937_64 rng(7);
+// n random particles of mean density ~0.3 in `box`; returns the largest h / box edge.
+// (Random sets cluster: a small excluded volume b keeps the densest clusters legal.)
+double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<double, 3>& box,
+                                unsigned seed, double vdw_b) {
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   std::vector<double> pos(3 * n), vel(3 * n), mass(n), u(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -25,11 +28,12 @@ int main() {
       pos[3 * i + d] = uni(rng) * box[d];
       vel[3 * i + d] = 0.5 * (uni(rng) - 0.5);
     }
-    mass[i] = (1.0 + uni(rng)) * 0.2 / n;  // mean rho ~ 0.3: random sets cluster
+    mass[i] = (1.0 + uni(rng)) * 0.2 * box[0] * box[1] * box[2] / n;  // random sets cluster
     u[i] = 1.0 + 0.5 * uni(rng);
   }
   Params params;
-  params.n_ngb = 100;  // well above the self term (20.6 m_i) of the Wendland C4 kernel
+  params.n_ngb = n_ngb;
+  params.eos.b = vdw_b;
   params.thermostat = ThermostatKind::none;
   params.threads = 2;
   Simulation sim(n, pos.data(), vel.data(), mass.data(), u.data(), box, params);
@@ -106,5 +110,14 @@ int main() {
     check::near(p.acc.z()[i], a[2], 1e-11 * acc_scale, "acc z vs brute force");
     check::near(p.dudt[i], dudt, 1e-11 * dudt_scale, "du/dt vs brute force");
   }
+  return h_max / std::min({box[0], box[1], box[2]});
+}
+
+int main() {
+  // n_ngb well above the self term (20.6 m_i) of the Wendland C4 kernel.
+  const double dense = compare_with_brute_force(800, 100, {1.0, 0.8, 1.2}, 7, 0.5);
+  check::truth(dense < 0.5, "the dense set's kernels are narrower than half the box");
+  const double sparse = compare_with_brute_force(100, 60, {1.0, 0.9, 1.1}, 3, 0.05);
+  check::truth(sparse > 0.5 && sparse < 1.0, "the sparse set's kernels span 0.5 to 1 box");
   return check::report("test_brute_force");
 }

@@ -157,10 +157,14 @@ def test_cell_far_past_courant_fails_with_a_named_quantity(glass: Path) -> None:
 
 
 def test_cell_h_failure_and_soft_timeout(glass: Path) -> None:
-    # N_ngb = 400 with 512 particles needs h beyond half the box: a numerical failure
-    # that names the particle, the quantity h and the time.
-    rec = S.run_cell(_cell(n_ngb=400), glass)
-    assert rec["status"] == "numerical_error" and "half the box" in rec["message"]
+    # N_ngb = 400 with 512 particles needs kernels wider than half the box: they sum over
+    # several periodic images, and the run is stable.
+    rec = S.run_cell(_cell(n_ngb=400, t_max=0.05), glass)
+    assert rec["status"] == "stable", rec["message"]
+    # N_ngb = 3000 needs more mass than a kernel as wide as the box holds (about
+    # 4.2 N m): a numerical failure that names the particle, the quantity h and the time.
+    rec = S.run_cell(_cell(n_ngb=3000), glass)
+    assert rec["status"] == "numerical_error" and "exceeds the box" in rec["message"]
     assert rec["quantity"] == "h" and rec["particle"] >= 0
     rec = S.run_cell(_cell(t_max=50.0), glass, soft_wall_s=0.3, chunk_s=0.1)
     assert rec["status"] == "timeout"

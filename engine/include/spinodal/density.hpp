@@ -4,6 +4,12 @@
 // (4 pi / 3) h_i^3 rho_i = N_ngb m_i, with rho_i = sum_j m_j W(r_ij, h_i) (self term
 // included), by safeguarded Newton iteration. Then f_i = [1 + h_i/(3 rho_i) drho_i/dh_i]^-1
 // (eq. 7).
+//
+// Since h is predicted from the continuity equation, the sums at the predicted h almost
+// always satisfy the criterion already: they are taken first in one pair-symmetric pass
+// (every pair once), and only the particles that miss the tolerance are solved, one by
+// one. A kernel may be wider than half the box (a dilute vapour at small N): it then
+// sums over several periodic images of a neighbour, and of the particle itself.
 #pragma once
 
 #include "spinodal/cell_grid.hpp"
@@ -14,7 +20,7 @@ namespace spinodal {
 struct DensityStats {
   long newton_iterations = 0;  // summed over particles
   long wide_searches = 0;      // particles whose h outgrew the first search radius
-  long too_wide = -1;          // index of a particle whose h would exceed half the box, or -1
+  long too_wide = -1;          // index of a particle whose h would exceed the box, or -1
 };
 
 // Requires particles in cell order with `grid` built on them and p.h holding a guess.
