@@ -34,5 +34,10 @@ threads:
   glass: 8
   run: 8                 # the SLURM profile raises these per rule
 
+accuracy:                # target `accuracy` only (not part of the study)
+  budget: small          # full: about 45 + 20 min of two cores
+  jobs: 2
+  cost: wall_s
+
 run: {}
 overrides: []

@@ -34,5 +34,10 @@ threads:
   glass: 1
   run: 1
 
+accuracy:                # target `accuracy` only (not part of the study)
+  budget: small          # full: about 45 + 20 min of two cores
+  jobs: 2
+  cost: wall_s
+
 run: {}
 overrides: []

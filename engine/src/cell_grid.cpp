@@ -57,39 +57,84 @@ std::array<double, 3> CellGrid::cell_origin(int c) const {
   return {ix * cs_[0], iy * cs_[1], iz * cs_[2]};
 }
 
-void CellGrid::neighbour_cells(int c, double radius, bool use_target_hmax,
-                               std::vector<NeighbourCell>& out, bool half_shell) const {
+void CellGrid::neighbour_cells(int c, double radius, std::vector<NeighbourCell>& out) const {
+  list_cells(c, radius, false, out);
+}
+
+void CellGrid::pair_cells(int c, std::vector<NeighbourCell>& out) const {
+  list_cells(c, kOwnerRatio * hmax_[c], true, out);
+}
+
+void CellGrid::list_cells(int c, double radius, bool owned_pairs,
+                          std::vector<NeighbourCell>& out) const {
   out.clear();
   const int ic[3] = {c / (nc_[1] * nc_[2]), (c / nc_[2]) % nc_[1], c % nc_[2]};
+  // Per dimension and offset o in [-k, k]: the wrapped cell index, the periodic shift and
+  // the smallest gap between the two cells' extents, computed once per call so that the
+  // loop over offsets below is lookups. (Thread-local scratch: no allocation per call.)
+  struct Axis {
+    std::vector<int> index;
+    std::vector<double> shift, gap2;
+  };
+  thread_local Axis axis_scratch[3];
+  Axis* axis = axis_scratch;  // one thread-local lookup, not one per use
   int k[3];
-  for (int d = 0; d < 3; ++d) k[d] = static_cast<int>(std::ceil(radius / cs_[d]));
+  for (int d = 0; d < 3; ++d) {
+    k[d] = static_cast<int>(std::ceil(radius / cs_[d]));
+    Axis& a = axis[d];
+    a.index.resize(2 * k[d] + 1);
+    a.shift.resize(2 * k[d] + 1);
+    a.gap2.resize(2 * k[d] + 1);
+    for (int o = -k[d]; o <= k[d]; ++o) {
+      const int raw = ic[d] + o;
+      const int wrapped = ((raw % nc_[d]) + nc_[d]) % nc_[d];
+      const double gap = std::max(0, std::abs(o) - 1) * cs_[d];
+      a.index[o + k[d]] = wrapped;
+      a.shift[o + k[d]] = static_cast<double>((raw - wrapped) / nc_[d]) * box_[d];
+      a.gap2[o + k[d]] = gap * gap;
+    }
+  }
   const double r2 = radius * radius;
+  const double h_c = hmax_[c];
+  auto push = [&](int cj, int dx, int dy, int dz, double dmin2) {
+    const double s[3] = {axis[0].shift[dx + k[0]], axis[1].shift[dy + k[1]],
+                         axis[2].shift[dz + k[2]]};
+    const int j[3] = {axis[0].index[dx + k[0]], axis[1].index[dy + k[1]], axis[2].index[dz + k[2]]};
+    out.push_back({start_[cj],
+                   start_[cj + 1],
+                   {s[0], s[1], s[2]},
+                   {j[0] * cs_[0] + s[0], j[1] * cs_[1] + s[1], j[2] * cs_[2] + s[2]},
+                   dmin2,
+                   cj});
+  };
+  // For owned pairs, the cell itself (offset 0) comes first.
+  if (owned_pairs) push(c, 0, 0, 0, 0.0);
   for (int dx = -k[0]; dx <= k[0]; ++dx) {
-    const double gx = std::max(0, std::abs(dx) - 1) * cs_[0];
-    const int jx_raw = ic[0] + dx;
-    const int jx = ((jx_raw % nc_[0]) + nc_[0]) % nc_[0];
-    const double sx = static_cast<double>((jx_raw - jx) / nc_[0]) * box_[0];
+    const double gx2 = axis[0].gap2[dx + k[0]];
+    if (gx2 >= r2) continue;
+    const int jx = axis[0].index[dx + k[0]];
     for (int dy = -k[1]; dy <= k[1]; ++dy) {
-      const double gy = std::max(0, std::abs(dy) - 1) * cs_[1];
-      const int jy_raw = ic[1] + dy;
-      const int jy = ((jy_raw % nc_[1]) + nc_[1]) % nc_[1];
-      const double sy = static_cast<double>((jy_raw - jy) / nc_[1]) * box_[1];
-      for (int dz = -k[2]; dz <= k[2]; ++dz) {
-        if (half_shell && (dx < 0 || (dx == 0 && (dy < 0 || (dy == 0 && dz < 0))))) continue;
-        const double gz = std::max(0, std::abs(dz) - 1) * cs_[2];
-        const double dmin2 = gx * gx + gy * gy + gz * gz;
+      const double gxy2 = gx2 + axis[1].gap2[dy + k[1]];
+      if (gxy2 >= r2) continue;
+      const int jxy = (jx * nc_[1] + axis[1].index[dy + k[1]]) * nc_[2];
+      // Only the offsets in z whose gap fits in what the radius leaves.
+      const int kz = std::min(k[2], static_cast<int>(std::ceil(std::sqrt(r2 - gxy2) / cs_[2])) + 1);
+      for (int dz = -kz; dz <= kz; ++dz) {
+        const double dmin2 = gxy2 + axis[2].gap2[dz + k[2]];
         if (dmin2 >= r2) continue;
-        const int jz_raw = ic[2] + dz;
-        const int jz = ((jz_raw % nc_[2]) + nc_[2]) % nc_[2];
-        const double sz = static_cast<double>((jz_raw - jz) / nc_[2]) * box_[2];
-        const int cj = (jx * nc_[1] + jy) * nc_[2] + jz;
+        const int cj = jxy + axis[2].index[dz + k[2]];
         if (start_[cj] == start_[cj + 1]) continue;  // empty cell
-        if (use_target_hmax) {
-          const double reach = std::max(hmax_[c], hmax_[cj]);
-          if (dmin2 >= reach * reach) continue;
+        if (owned_pairs) {
+          // A pair of cells whose largest h differ by more than kOwnerRatio belongs to
+          // the wider one, whose own search radius reaches the other; any other pair to
+          // the cell that sees the other at a positive offset (a half shell, which keeps
+          // every cell's buffer about equally long for the vectorised loops).
+          const double h_j = hmax_[cj];
+          const bool positive = dx > 0 || (dx == 0 && (dy > 0 || (dy == 0 && dz > 0)));
+          const bool owned = h_c > kOwnerRatio * h_j || (h_j <= kOwnerRatio * h_c && positive);
+          if (!owned || dmin2 >= std::max(h_c, h_j) * std::max(h_c, h_j)) continue;
         }
-        const double lo[3] = {jx * cs_[0] + sx, jy * cs_[1] + sy, jz * cs_[2] + sz};
-        out.push_back({start_[cj], start_[cj + 1], {sx, sy, sz}, {lo[0], lo[1], lo[2]}, dmin2, cj});
+        push(cj, dx, dy, dz, dmin2);
       }
     }
   }

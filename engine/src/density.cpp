@@ -175,7 +175,7 @@ HSolution solve_smoothing_length(const Candidates& cand, double h_guess, double 
   return {SolveStatus::converged, h, s.rho, s.drho_dh, 200};
 }
 
-// The particles of a cell and of the half shell of cells after it that lie within
+// The particles of a cell and of the cells whose pairs with it it owns (pair_cells) within
 // max(cell's largest h, their own h) of the cell's box, shifted and contiguous, with
 // their index and the sums the pairs give them (as in the force pass).
 struct PairBuffer {
@@ -255,7 +255,7 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
 #pragma omp for schedule(static, 4)
     for (int c = 0; c < n_cells; ++c) {
       if (grid.cell_begin(c) == grid.cell_end(c)) continue;
-      grid.neighbour_cells(c, grid.global_hmax(), true, cells, /*half_shell=*/true);
+      grid.pair_cells(c, cells);
       fill_pair_buffer(p, grid, c, inv_h.data(), cells, b);
       const std::size_t nb = b.x.size();
       const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
@@ -330,13 +330,18 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
         // h was predicted from continuity; the search radius leaves room for it to grow
         // by another 10 % (more is handled by the slow path below).
         const double radius = 1.1 * grid.cell_hmax(c);
-        grid.neighbour_cells(c, radius, false, cells);
+        grid.neighbour_cells(c, radius, cells);
         fill_buffer(p, grid, c, radius, cells, buf);
         for (std::size_t i = begin; i < end; ++i) {
           if (converged(i)) continue;
           const double target = n_ngb * p.mass[i];
+          // The first Newton step comes free from the sums of the first pass.
+          const double h0 = p.h[i], rho0 = p.rho[i];
+          const double g = k4pi3 * h0 * h0 * h0 * rho0 - target;
+          const double dg = 4.0 * kPi * h0 * h0 * rho0 + k4pi3 * h0 * h0 * h0 * drho_dh[i];
+          const double h1 = dg > 0.0 ? std::clamp(h0 - g / dg, 0.5 * h0, 1.5 * h0) : h0;
           distances_from_buffer(p, i, buf, cand);
-          HSolution sol = solve_smoothing_length(cand, p.h[i], target, radius, h_tolerance);
+          HSolution sol = solve_smoothing_length(cand, h1, target, radius, h_tolerance);
           double r_wide = radius;
           while (sol.status == SolveStatus::needs_wider_search && r_wide < box_min) {
             // Rare slow path: this particle's h grew past the cell's search radius. A
@@ -344,7 +349,7 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
             // of itself); neighbour_cells lists every one of them.
             ++wide;
             r_wide = std::min(2.0 * r_wide, box_min);
-            grid.neighbour_cells(c, r_wide, false, wide_cells);
+            grid.neighbour_cells(c, r_wide, wide_cells);
             gather_candidates(p, grid, i, r_wide, wide_cells, wide_cand);
             sol = solve_smoothing_length(wide_cand, sol.h, target, r_wide, h_tolerance);
             iterations += sol.iterations;

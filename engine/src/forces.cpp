@@ -19,7 +19,7 @@ struct ForceSums {
   double *ax, *ay, *az, *dudt, *div, *vsig;
 };
 
-// The particles of one cell and of the half shell of cells after it (cell_grid.hpp),
+// The particles of one cell and of the cells whose pairs with it it owns (pair_cells),
 // restricted to those that can interact with some particle of the cell (within the
 // larger of the cell's largest h and their own h of the cell's box), shifted to the
 // right periodic image and copied into contiguous arrays: every particle of the cell
@@ -181,7 +181,6 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
     pf[i] = p.f[i] * p.P[i] / (p.rho[i] * p.rho[i]);
     inv_h[i] = 1.0 / p.h[i];
   }
-  const double radius = grid.global_hmax();
   int n_threads = 1;
 
 #pragma omp parallel
@@ -210,7 +209,7 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
 #pragma omp for schedule(static, 4)
     for (int cell = 0; cell < n_cells; ++cell) {
       if (grid.cell_begin(cell) == grid.cell_end(cell)) continue;
-      grid.neighbour_cells(cell, radius, true, cells, /*half_shell=*/true);
+      grid.pair_cells(cell, cells);
       fill_buffer(p, grid, cell, cells, pf, inv_h, b);
       cell_pairs<kMomentum, kViscosity, kConduction>(p, cell, grid, params, pf, inv_h, b, out);
     }

@@ -61,6 +61,8 @@ void check_params(const Params& p, const std::array<double, 3>& box, std::size_t
   if (p.thermostat == ThermostatKind::timescale && !(p.tau > 0.0))
     fail("tau must be > 0 for the time-scale thermostat");
   if (p.threads < 0) fail("threads must be >= 0");
+  if (!(p.h_tolerance > 0.0 && p.h_tolerance < 0.1)) fail("h_tolerance must be in (0, 0.1)");
+  if (!(p.cell_particles > 0.0)) fail("cell_particles must be > 0");
 }
 
 }  // namespace
@@ -115,9 +117,9 @@ void Simulation::wrap_positions() {
 }
 
 void Simulation::sort_into_cells() {
-  const double mean_h = ArrayMap(p_.h.data(), static_cast<Eigen::Index>(p_.n)).mean();
-  grid_.build(p_.pos.x(), p_.pos.y(), p_.pos.z(), p_.n, box_, params_.cell_size_factor * mean_h,
-              order_);
+  const double volume = box_[0] * box_[1] * box_[2];
+  const double cell_edge = std::cbrt(params_.cell_particles * volume / static_cast<double>(p_.n));
+  grid_.build(p_.pos.x(), p_.pos.y(), p_.pos.z(), p_.n, box_, cell_edge, order_);
   permute(p_.pos, order_, scratch_);
   permute(p_.vel, order_, scratch_);
   permute(p_.vel_pred, order_, scratch_);

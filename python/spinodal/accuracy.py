@@ -482,6 +482,7 @@ BUDGETS: dict[str, Budget] = {
         reference=StudySetting(32768, 64, 1e-3),
         variants=(
             StudySetting(16384, 64, 1e-3),
+            StudySetting(16384, 64, 5e-3),
             StudySetting(8192, 64, 1e-3),
             StudySetting(8192, 128, 1e-3),
             StudySetting(4096, 64, 5e-4),

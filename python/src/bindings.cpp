@@ -122,7 +122,7 @@ PYBIND11_MODULE(_engine, m) {
       .def_readwrite("conduction_factor", &Params::conduction_factor)
       .def_readwrite("acceleration_factor", &Params::acceleration_factor)
       .def_readwrite("h_tolerance", &Params::h_tolerance)
-      .def_readwrite("cell_size_factor", &Params::cell_size_factor)
+      .def_readwrite("cell_particles", &Params::cell_particles)
       .def_property(
           "momentum", [](const Params& p) { return p.physics.momentum; },
           [](Params& p, bool v) { p.physics.momentum = v; })

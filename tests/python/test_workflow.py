@@ -1,7 +1,8 @@
 """The study workflow: reduction, figures, tables and the Snakemake workflow.
 
 - the reduction, figures, tables and study commands on synthetic run files;
-- dry-run job counts of the default and paper studies (and with two seeds);
+- dry-run job counts of the default and paper studies (and with two seeds), and of the
+  target ``accuracy`` (work-precision sweeps and stability map, not part of ``all``);
 - ``snakemake --lint`` and the generated run configurations;
 - the tiny study (config/test.yaml) end to end through Snakemake with ``--cores 2``, its
   study.nc, figures, tables and report checked for content, and a tau added to the
@@ -37,6 +38,7 @@ SNAKEFILE = REPO / "workflow" / "Snakefile"
 CONFIGS = REPO / "config"
 FIGURE_RULES = [f"figure_fig{i}" for i in range(1, 10)]
 TABLE_RULES = ["table_table1", "table_table2"]
+ACCURACY_RULES = ["work_precision", "stability_map", "accuracy"]
 
 
 # --------------------------------------------------------------------------------------
@@ -320,9 +322,9 @@ def _snakemake(workdir: Path, configfile: Path, *args: str, timeout: float = 600
     )
 
 
-def _job_counts(workdir: Path, configfile: Path) -> dict[str, int]:
-    """Job counts per rule of a dry run (the 'Job stats' table)."""
-    proc = _snakemake(workdir, configfile, "--dry-run", "--quiet", "rules")
+def _job_counts(workdir: Path, configfile: Path, *targets: str) -> dict[str, int]:
+    """Job counts per rule of a dry run (the 'Job stats' table) of the targets."""
+    proc = _snakemake(workdir, configfile, "--dry-run", *targets, "--quiet", "rules")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     text = proc.stdout + proc.stderr
     if "Nothing to be done" in text:
@@ -357,6 +359,34 @@ def test_dry_run_two_seeds(tmp_path: Path) -> None:
     path = tmp_path / "two_seeds.yaml"
     path.write_text(yaml.safe_dump(config))
     assert _job_counts(tmp_path, path) == _expected(runs=80, glasses=2)
+
+
+def test_dry_run_accuracy(tmp_path: Path) -> None:
+    """`snakemake accuracy`: both sweeps at the configured budget, then docs/accuracy/;
+    not part of `all`."""
+    counts = {"work_precision": 1, "stability_map": 1, "accuracy": 1, "total": 3}
+    assert _job_counts(tmp_path, CONFIGS / "test.yaml", "accuracy") == counts
+    in_all = _job_counts(tmp_path, CONFIGS / "test.yaml", "all")
+    assert in_all["all"] == 1 and not set(ACCURACY_RULES) & set(in_all)
+    config = yaml.safe_load((CONFIGS / "test.yaml").read_text())
+    config["accuracy"] = {"budget": "full", "jobs": 1}
+    path = tmp_path / "full.yaml"
+    path.write_text(yaml.safe_dump(config))
+    proc = _snakemake(tmp_path, path, "--dry-run", "accuracy")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    out = proc.stdout
+    assert (
+        "python -m spinodal.accuracy --problems sod,sound,conduction,thermostat,study"
+        " --budget full --jobs 1 --cost wall_s --out-dir results/accuracy/budget~full" in out
+    )
+    assert "python -m spinodal.stability --budget full --jobs 1" in out
+    for name in ("sod", "sound", "conduction", "thermostat", "study"):
+        assert f"docs/accuracy/work_precision_{name}.png" in out
+    assert "docs/accuracy/stability_map.png" in out and "docs/accuracy/index.md" in out
+    config["accuracy"] = {"budget": "huge"}
+    path.write_text(yaml.safe_dump(config))
+    proc = _snakemake(tmp_path, path, "--dry-run", "accuracy")
+    assert proc.returncode != 0 and "budget" in proc.stdout + proc.stderr
 
 
 def test_slurm_profile(tmp_path: Path) -> None:

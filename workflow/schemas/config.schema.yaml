@@ -91,6 +91,24 @@ properties:
       glass: {type: integer, minimum: 1, default: 1}
       run: {type: integer, minimum: 1, default: 1}
 
+  accuracy:
+    description: >
+      the work-precision sweeps and the stability map of the target `accuracy` (not part
+      of the default target)
+    type: object
+    additionalProperties: false
+    default: {budget: small, jobs: 2, cost: wall_s}
+    properties:
+      budget:
+        description: budget of spinodal.accuracy and spinodal.stability
+        enum: [small, full]
+        default: small
+      jobs: {type: integer, minimum: 1, default: 2, description: runs side by side}
+      cost:
+        description: x axis of the work-precision figures
+        enum: [wall_s, cpu_s]
+        default: wall_s
+
   run:
     description: extra run settings merged into every run configuration (docs/config.md)
     type: object

@@ -66,16 +66,21 @@ class CellGrid {
   // Lower corner of a cell.
   std::array<double, 3> cell_origin(int c) const;
 
-  // Cells within `radius` of cell c (box to box). If `use_target_hmax`, a cell c' is
-  // also kept when it lies within its own largest h of c (the force loop needs every
-  // pair with r < max(h_i, h_j)); `radius` must then cover the global largest h.
-  // With `half_shell`, only cell c itself (first) and the offsets that are positive in
-  // lexicographic order are kept: every pair of cell images is then listed exactly once,
-  // for the pair-symmetric force loop.
-  void neighbour_cells(int c, double radius, bool use_target_hmax, std::vector<NeighbourCell>& out,
-                       bool half_shell = false) const;
+  // Cells within `radius` of cell c (box to box), each visit with its periodic image.
+  void neighbour_cells(int c, double radius, std::vector<NeighbourCell>& out) const;
+
+  // The cells whose pairs with cell c the pair-symmetric loops handle from c: c itself
+  // first, then every cell image c' within max(hmax_c, hmax_c') of c that c owns: c' at
+  // a positive offset (a half shell), unless one of the two has a largest h more than
+  // kOwnerRatio times the other's, which then owns the pair. Every pair of cell images
+  // is listed exactly once, and each cell searches only within kOwnerRatio times its
+  // own largest h, so a wide vapour particle does not widen the search of every cell.
+  static constexpr double kOwnerRatio = 1.5;
+  void pair_cells(int c, std::vector<NeighbourCell>& out) const;
 
  private:
+  void list_cells(int c, double radius, bool owned_pairs, std::vector<NeighbourCell>& out) const;
+
   std::array<double, 3> box_{};
   std::array<double, 3> cs_{};
   std::array<int, 3> nc_{};

@@ -32,8 +32,15 @@ struct Params {
   // lattice, measured) stays below 1.
   double conduction_factor = 0.015;
   double acceleration_factor = 0.3;  // dt <= factor * sqrt(h_i / |a_i|)
-  double h_tolerance = 1e-6;         // relative tolerance of the mass in the kernel (h solve)
-  double cell_size_factor = 0.7;     // neighbour-search cell edge / mean h (speed only)
+  // Relative tolerance of the mass in the kernel, (4 pi/3) h^3 rho = N_ngb m, in the h
+  // solve (h to a third of it). 1e-4 is what production SPH codes use; the density always
+  // belongs exactly to the h it was summed with, so only the grad-h link between the two
+  // carries this error. Tighter costs a Newton solve for many particles every step.
+  double h_tolerance = 1e-4;
+  // Mean number of particles per neighbour-search cell (speed only): about 20 was fastest
+  // at N_ngb = 64 and 250 alike (engine/bench/README.md). Cells follow the mean density,
+  // not h, so a wide vapour kernel does not coarsen the grid of the liquid.
+  double cell_particles = 20.0;
   PhysicsSwitches physics{};
   int threads = 0;  // 0: OpenMP default
 };

@@ -1,0 +1,88 @@
+# Work-precision sweeps (spinodal.accuracy) and the stability map (spinodal.stability) of
+# the engine, and the target `accuracy` that copies their figures and tables into
+# docs/accuracy/ with an index:
+#
+#   nice -n 19 snakemake --cores 2 accuracy            # small budget: 8-11 min of 2 cores
+#   snakemake --report results/accuracy.html accuracy  # the report of these figures
+#
+# Not part of `all`. The budget is the config key accuracy.budget (small or full). Each
+# sweep takes accuracy.jobs cores (one thread per run), so with --cores 2 the two run one
+# after the other and their timings do not disturb each other. The glasses are cached
+# beside the results (results/accuracy/glasses, results/stability/glasses). Paths and
+# commands: common.smk.
+
+
+rule work_precision:
+    input:
+        code=package_code(
+            "accuracy", "riemann", "glass", "io", "analysis", "engine", "config", "figures"
+        ),
+    output:
+        csv=f"{ACCURACY_DIR}/work_precision.csv",
+        series=f"{ACCURACY_DIR}/study_timeseries.csv",
+        tables=[work_precision_file(p, "csv") for p in ACCURACY_PROBLEMS],
+        pdfs=[work_precision_file(p, "pdf") for p in ACCURACY_PROBLEMS],
+        **{
+            f"png_{problem}": report(
+                work_precision_file(problem, "png"),
+                caption="../report/work_precision.rst",
+                category="Accuracy",
+                subcategory="Work precision",
+                labels={"problem": problem},
+            )
+            for problem in ACCURACY_PROBLEMS
+        },
+    log:
+        f"results/logs/accuracy/budget~{ACCURACY['budget']}/work_precision.log",
+    threads: ACCURACY["jobs"]
+    resources:
+        runtime=ACCURACY_RUNTIME,
+    conda:
+        "../envs/spinodal.yaml"
+    shell:
+        accuracy_commands("{threads}")["work_precision"] + " > {log} 2>&1"
+
+
+rule stability_map:
+    input:
+        code=package_code("stability", "accuracy", "glass", "io", "analysis", "figures"),
+    output:
+        csv=f"{STABILITY_DIR}/stability.csv",
+        pdf=f"{STABILITY_DIR}/stability_map.pdf",
+        png=report(
+            f"{STABILITY_DIR}/stability_map.png",
+            caption="../report/stability.rst",
+            category="Accuracy",
+            subcategory="Stability",
+            labels={"figure": "stability map"},
+        ),
+    log:
+        f"results/logs/stability/budget~{ACCURACY['budget']}/stability_map.log",
+    threads: ACCURACY["jobs"]
+    resources:
+        runtime=ACCURACY_RUNTIME,
+    conda:
+        "../envs/spinodal.yaml"
+    shell:
+        accuracy_commands("{threads}")["stability_map"] + " > {log} 2>&1"
+
+
+rule accuracy:
+    input:
+        figures=ACCURACY_DOC_FIGURES,
+        tables=ACCURACY_DOC_TABLES,
+    output:
+        figures=[f"{DOCS_ACCURACY}/{Path(f).name}" for f in ACCURACY_DOC_FIGURES],
+        tables=[f"{DOCS_ACCURACY}/{Path(f).name}" for f in ACCURACY_DOC_TABLES],
+        index=f"{DOCS_ACCURACY}/index.md",
+    log:
+        "results/logs/accuracy/docs.log",
+    params:
+        budget=ACCURACY["budget"],
+        jobs=ACCURACY["jobs"],
+        cost=ACCURACY["cost"],
+        commands=accuracy_commands(ACCURACY["jobs"]),
+    conda:
+        "../envs/spinodal.yaml"
+    script:
+        "../scripts/accuracy_docs.py"
