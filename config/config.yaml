@@ -3,9 +3,9 @@
 
 # ---- Resolution (the one block to change; chosen from the accuracy study) -------------
 resolution:
-  n_particles: 4096      # N (the paper: 1e5)
-  n_ngb: 100             # N_ngb (the paper: 250)
-  dt_max: 2.0e-3         # largest time step (the paper: 5e-4)
+  n_particles: 8192      # N (the paper: 1e5)
+  n_ngb: 64              # N_ngb (the paper: 250)
+  dt_max: 5.0e-3         # largest time step (the paper: 5e-4)
   t_max: 5.0             # end time (the paper: 50)
 # ---------------------------------------------------------------------------------------
 
