@@ -76,6 +76,28 @@ def lattice_ic(n: int, seed: int = 1, rho0: float = 0.5, jitter: float = 0.05) -
     )
 
 
+def tiled_glass(n: int, n_ngb: int, seed: int, threads: int, tile: int) -> InitialConditions:
+    """A relaxed glass of n particles made of tile³ copies of a cached glass of n / tile³.
+
+    A periodic glass tiled periodically is still a relaxed glass (its density scatter is
+    the small one's), so large-N benchmarks need not relax a glass of their own size.
+    """
+    base_n = n // tile**3
+    if tile < 1 or base_n * tile**3 != n:
+        raise ValueError(f"tile: n = {n} must be tile³ = {tile**3} times an integer")
+    base = bench_glass(base_n, n_ngb, seed, threads)
+    shifts = np.stack(np.meshgrid(*[np.arange(tile)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+    pos = ((base.pos[None, :, :] + shifts[:, None, :] * base.box) / tile).reshape(-1, 3)
+    return InitialConditions(
+        pos=pos,
+        vel=np.tile(base.vel, (tile**3, 1)),
+        mass=np.tile(base.mass, tile**3) / tile**3,
+        u=np.tile(base.u, tile**3),
+        box=np.asarray(base.box, dtype=float),
+        attrs={},
+    )
+
+
 def bench(
     n: int = 32768,
     n_ngb: int = 250,
@@ -85,14 +107,20 @@ def bench(
     seed: int = 1,
     ic: InitialConditions | None = None,
     lattice: bool = False,
+    tile: int = 1,
 ) -> dict[str, Any]:
     """Measure the engine; returns the JSON-ready record."""
     if physics not in PHYSICS_CHOICES:
         raise ValueError(f"physics: must be one of {sorted(PHYSICS_CHOICES)} (got {physics!r})")
-    if n < 2 or n_ngb < 1 or threads < 1 or steps < 1:
-        raise ValueError("n >= 2, ngb >= 1, threads >= 1 and steps >= 1 are required")
+    if n < 2 or n_ngb < 1 or threads < 1 or steps < 1 or tile < 1:
+        raise ValueError("n >= 2, ngb >= 1, threads >= 1, steps >= 1 and tile >= 1 are required")
     if ic is None:
-        ic = lattice_ic(n, seed) if lattice else bench_glass(n, n_ngb, seed, threads)
+        if lattice:
+            ic = lattice_ic(n, seed)
+        elif tile > 1:
+            ic = tiled_glass(n, n_ngb, seed, threads, tile)
+        else:
+            ic = bench_glass(n, n_ngb, seed, threads)
     choice = PHYSICS_CHOICES[physics]
     params = _engine.Params()
     params.n_ngb = n_ngb
@@ -124,7 +152,9 @@ def bench(
         "threads": threads,
         "steps": steps,
         "physics": physics,
-        "initial_conditions": "jittered lattice" if lattice else "glass",
+        "initial_conditions": (
+            "jittered lattice" if lattice else f"glass tiled {tile}³" if tile > 1 else "glass"
+        ),
         "wall_s": round(wall, 4),
         "cpu_s": round(cpu, 4),
         "us_per_particle_step_per_core": round(wall * threads / per * 1e6, 3),

@@ -64,6 +64,7 @@ def _bench(args: argparse.Namespace) -> int:
         physics=args.physics,
         seed=args.seed,
         lattice=args.lattice,
+        tile=args.tile,
     )
     print(json.dumps(result))
     return 0
@@ -101,6 +102,12 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=1)
     b.add_argument(
         "--lattice", action="store_true", help="jittered lattice instead of a glass (large N)"
+    )
+    b.add_argument(
+        "--tile",
+        type=int,
+        default=1,
+        help="large N: tile³ copies of the cached glass of N / tile³ particles",
     )
     b.add_argument(
         "--physics",

@@ -1,0 +1,52 @@
+"""``spinodal bench`` and its tiled glasses (what is measured, not how fast)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spinodal import _engine, bench
+
+
+@pytest.fixture()
+def cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    monkeypatch.setattr(bench, "GLASS_CACHE", tmp_path / "glasses")
+    return tmp_path
+
+
+def _densities(ic: object, n_ngb: int) -> np.ndarray:
+    p = _engine.Params()
+    p.n_ngb = n_ngb
+    p.threads = 1
+    sim = _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, p)  # type: ignore[attr-defined]
+    rho = np.empty(sim.n)
+    rho[np.asarray(sim.ids)] = np.asarray(sim.rho)
+    return rho
+
+
+def test_tiled_glass_is_the_glass_repeated(cache: Path) -> None:
+    base = bench.bench_glass(216, 40, 1, 1)
+    tiled = bench.tiled_glass(8 * 216, 40, 1, 1, tile=2)
+    assert tiled.n == 8 * 216
+    assert np.all((tiled.pos >= 0.0) & (tiled.pos < 1.0))
+    assert tiled.mass.sum() == pytest.approx(base.mass.sum(), rel=1e-14)
+    # Every copy of a particle has the density of the original (periodic images).
+    rho_base = _densities(base, 40)
+    rho_tiled = _densities(tiled, 40).reshape(8, 216)
+    np.testing.assert_allclose(rho_tiled, np.broadcast_to(rho_base, (8, 216)), rtol=1e-6)
+    with pytest.raises(ValueError, match="tile"):
+        bench.tiled_glass(1000, 40, 1, 1, tile=3)
+
+
+def test_bench_record(cache: Path) -> None:
+    rec = bench.bench(n=8 * 216, n_ngb=40, steps=2, tile=2)
+    assert rec["N"] == 8 * 216 and rec["initial_conditions"] == "glass tiled 2³"
+    assert rec["us_per_particle_step_per_core"] > 0.0
+    split = rec["split_us_per_particle_step_wall"]
+    assert set(split) == {"neighbour_search", "density", "forces", "other"}
+    assert sum(split.values()) <= rec["us_per_particle_step_wall"] * 1.05
+    assert rec["engine_memory_bytes_per_particle"] > 0.0
+    with pytest.raises(ValueError, match="physics"):
+        bench.bench(n=216, n_ngb=40, physics="nothing")
