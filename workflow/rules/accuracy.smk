@@ -57,7 +57,7 @@ rule stability_map:
             labels={"figure": "stability map"},
         ),
     log:
-        f"results/logs/stability/budget~{ACCURACY['budget']}/stability_map.log",
+        f"results/logs/stability/budget~{ACCURACY['stability_budget']}/stability_map.log",
     threads: ACCURACY["jobs"]
     resources:
         runtime=ACCURACY_RUNTIME,

@@ -149,9 +149,11 @@ def run_config_yaml(wildcards):
 # threads) and the cost axis of the work-precision figures. The schema sets the same
 # defaults; they stand here too for a config validated without them.
 ACCURACY = {"budget": "small", "jobs": 2, "cost": "wall_s", **config.get("accuracy", {})}
+# The stability map has its own budget (its full one costs hours); by default the same.
+ACCURACY.setdefault("stability_budget", ACCURACY["budget"])
 ACCURACY_PROBLEMS = ["sod", "sound", "conduction", "thermostat", "study"]
 ACCURACY_DIR = "results/accuracy/budget~{}".format(ACCURACY["budget"])
-STABILITY_DIR = "results/stability/budget~{}".format(ACCURACY["budget"])
+STABILITY_DIR = "results/stability/budget~{}".format(ACCURACY["stability_budget"])
 DOCS_ACCURACY = "docs/accuracy"
 ACCURACY_GLASSES = "results/accuracy/glasses"
 STABILITY_GLASSES = "results/stability/glasses"
@@ -169,7 +171,7 @@ def accuracy_commands(jobs):
             f" --glass-dir {ACCURACY_GLASSES}"
         ),
         "stability_map": (
-            f"python -m spinodal.stability --budget {budget} --jobs {jobs}"
+            f"python -m spinodal.stability --budget {ACCURACY['stability_budget']} --jobs {jobs}"
             f" --out-dir {STABILITY_DIR} --glass-dir {STABILITY_GLASSES}"
         ),
     }

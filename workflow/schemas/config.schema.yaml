@@ -103,6 +103,9 @@ properties:
         description: budget of spinodal.accuracy and spinodal.stability
         enum: [small, full]
         default: small
+      stability_budget:
+        description: budget of spinodal.stability alone (by default the budget above)
+        enum: [small, full]
       jobs: {type: integer, minimum: 1, default: 2, description: runs side by side}
       cost:
         description: x axis of the work-precision figures
