@@ -37,18 +37,22 @@ DIR [--budget small|full]`` writes ``DIR/work_precision_<problem>.csv`` (one row
 and error kind), ``DIR/work_precision.csv`` (all of them), ``DIR/study_timeseries.csv``
 and one figure per problem, ``DIR/work_precision_<problem>.pdf`` and ``.png``.
 ``small`` (reference N = 4096, N_ngb = 64, Δt_max = 10⁻³, t_max = 2) took 4 min 57 s on
-two idle cores, glasses included (23 s); ``full`` (reference N = 32768, N_ngb = 64, t_max = 3) about
-45 min of two cores by the measured cost per run. ``--cost cpu_s`` plots CPU seconds,
-which a machine shared with other work disturbs less than wall time.
+two idle cores, glasses included; ``full`` (reference N = 32768, N_ngb = 64, t_max = 3)
+took 26 min (``snakemake --cores 2 accuracy --config "accuracy={budget: full,
+stability_budget: small}"``, 2026-12-13). ``--cost cpu_s`` plots CPU seconds, which a
+machine shared with other work disturbs less than wall time.
 
-What the measurements said (T0 = 0.8, t <= 3; the figures hold the numbers): Δt_max from
-5 × 10⁻⁴ to 5 × 10⁻³ changes no observable by more than the spread between glass seeds;
-the resolution does, far beyond it. The onset of demixing comes earlier with every
-doubling of N at fixed N_ngb (t_onset = 1.12, 0.82, 0.61, 0.45 at N = 4096 ... 32768,
-PT) and later with a larger N_ngb at fixed N, so ξ_l(t), μ_l(t), T̄(t) and ρ_l(t) on a
-common time axis differ between resolutions by 10-100 times the seed spread; the values
-reached a given time after the onset agree far better at N_ngb = 64 (μ_l within about
-2 % from N = 4096 to 32768 for τ = 10⁻⁴).
+What the full budget said (T0 = 0.8, t <= 3; docs/accuracy/ holds the numbers):
+Δt_max from 5 × 10⁻⁴ to 5 × 10⁻³ changes no observable by more than the spread between
+glass seeds (the RMS μ_l error against the reference is 0.332 to 0.334 at N = 4096 for
+every Δt_max, 0.123 and 0.124 at N = 16384 for 10⁻³ and 5 × 10⁻³). The resolution moves
+everything far beyond that spread: μ_l reaches 0.1 at t = 0.5 (reference 32768/64),
+0.6-0.7 (16384/64), 0.8-0.9 (8192/64), 1.1-1.2 (4096/64), 1.3-1.4 (8192/128), 1.5
+(4096/100) and not before t = 3 at 4096/250; the largest RMS μ_l error over the three
+scenes falls 0.33 -> 0.23 -> 0.12 from N = 4096 to 16384 at N_ngb = 64, against 0.43 at
+4096/100 and 0.70 at 4096/250 (seed spread 0.010). Fewer neighbours at the same cost
+come closer still (0.13 at 2048/32, 0.11 at 4096/40), where the kernel's self term
+(20.6 neighbour masses) biases the density; the reference itself is not converged.
 """
 
 from __future__ import annotations

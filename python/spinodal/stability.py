@@ -39,21 +39,21 @@ outputs).
 
 ``python -m spinodal.stability --out-dir DIR [--budget small|full]`` writes
 ``DIR/stability.csv`` and ``DIR/stability_map.pdf`` / ``.png``; ``small`` (54 cells)
-took 2 min 25 s on two idle cores, ``full`` (about 200 cells) is estimated at 20 min.
+took 90 s on two cores (2026-12-13, in ``snakemake --cores 2 accuracy``), ``full``
+(about 200 cells) is estimated at 10-20 min.
 
-Findings (small budget, and single cells run with :func:`run_cell`):
+Findings (small budget; docs/accuracy/):
 
 - no NumericalError, NaN or hang anywhere with the default step limits, for any T0 in
   0.3 .. 1.2, any coupling, Δt_max up to 5 × 10⁻³, N_ngb 32 .. 400 and glass jitter up to
   0.3 spacings; jitter 0.5 puts particles so close that ρ ≥ 1/b at t = 0;
-- past the limits (all three factors x 3 or x 10) the quench fails with T < 0 (N_ngb 32
-  and 64) or stops with the h failure (N_ngb 250, 400) within a few steps;
-- inside the study's range, ST and fast couplings at T0 = 0.6 stop with the failure
-  "the smoothing length for n_ngb neighbours exceeds half the box" (quantity h) once the
-  vapour thins towards the binodal (ρ_v = 0.0156 at T = 0.6, where h of a vapour
-  particle is 0.49 at N = 4096, N_ngb = 64 and 0.57 at N_ngb = 100): at t = 2.28 with
-  N = 512, at t = 15.7 (N_ngb = 64) and t = 13.9 (N_ngb = 100) with N = 4096 and
-  Δt_max = 2 × 10⁻³, so inside the paper's t_max = 50.
+- past the limits (all three factors x 3 or x 10) the quench fails with T < 0 within
+  0.4-2.5 time units, naming the particle;
+- inside the study's range nothing fails. (Before 2026-12-13, ST and fast couplings at
+  T0 = 0.6 stopped once the vapour thinned towards the binodal density, ρ_v = 0.0156,
+  where a vapour kernel needs more than half the box at small N: at t = 2.28 with
+  N = 512, t = 13.9 with N = 4096, N_ngb = 100. The engine now sums such wide kernels
+  over every periodic image; only a kernel wider than the box is a failure.)
 """
 
 from __future__ import annotations
