@@ -38,20 +38,14 @@ struct DensityBuffer {
 void fill_buffer(const Particles& p, const CellGrid& grid, int c, double radius,
                  const std::vector<NeighbourCell>& cells, DensityBuffer& buf) {
   buf.clear();
-  const auto lo = grid.cell_origin(c);
-  const double R2 = radius * radius;
-  for (const NeighbourCell& nc : cells) {
-    for (std::size_t j = nc.begin; j < nc.end; ++j) {
-      const double xj = p.pos.x()[j] + nc.shift[0];
-      const double yj = p.pos.y()[j] + nc.shift[1];
-      const double zj = p.pos.z()[j] + nc.shift[2];
-      if (grid.gap2(lo.data(), xj, yj, zj) >= R2) continue;
-      buf.x.push_back(xj);
-      buf.y.push_back(yj);
-      buf.z.push_back(zj);
-      buf.m.push_back(p.mass[j]);
-    }
-  }
+  auto no_reach = [](std::size_t) { return 0.0; };
+  grid.for_each_candidate(c, cells, p.pos.x(), p.pos.y(), p.pos.z(), radius, no_reach,
+                          [&](std::size_t j, double xj, double yj, double zj) {
+                            buf.x.push_back(xj);
+                            buf.y.push_back(yj);
+                            buf.z.push_back(zj);
+                            buf.m.push_back(p.mass[j]);
+                          });
 }
 
 // Distances from particle i to every buffered particle (vectorised).
@@ -190,23 +184,16 @@ struct PairBuffer {
 void fill_pair_buffer(const Particles& p, const CellGrid& grid, int c, const double* inv_h,
                       const std::vector<NeighbourCell>& cells, PairBuffer& b) {
   b.clear();
-  const auto lo = grid.cell_origin(c);
-  const double h_cell = grid.cell_hmax(c);
-  for (const NeighbourCell& nc : cells) {
-    for (std::size_t j = nc.begin; j < nc.end; ++j) {
-      const double xj = p.pos.x()[j] + nc.shift[0];
-      const double yj = p.pos.y()[j] + nc.shift[1];
-      const double zj = p.pos.z()[j] + nc.shift[2];
-      const double reach = std::max(h_cell, p.h[j]);
-      if (grid.gap2(lo.data(), xj, yj, zj) >= reach * reach) continue;
-      b.index.push_back(j);
-      b.x.push_back(xj);
-      b.y.push_back(yj);
-      b.z.push_back(zj);
-      b.m.push_back(p.mass[j]);
-      b.inv_h.push_back(inv_h[j]);
-    }
-  }
+  auto h_of = [&](std::size_t j) { return p.h[j]; };
+  grid.for_each_candidate(c, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(c), h_of,
+                          [&](std::size_t j, double xj, double yj, double zj) {
+                            b.index.push_back(j);
+                            b.x.push_back(xj);
+                            b.y.push_back(yj);
+                            b.z.push_back(zj);
+                            b.m.push_back(p.mass[j]);
+                            b.inv_h.push_back(inv_h[j]);
+                          });
   b.rho.assign(b.x.size(), 0.0);
   b.drho_dh.assign(b.x.size(), 0.0);
 }

@@ -44,33 +44,25 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
                  const std::vector<NeighbourCell>& cells, const double* pf, const double* inv_h,
                  ForceBuffer& b) {
   b.clear();
-  const auto lo = grid.cell_origin(cell);
-  const double h_cell = grid.cell_hmax(cell);
-  for (const NeighbourCell& nc : cells) {
-    for (std::size_t j = nc.begin; j < nc.end; ++j) {
-      const double xj = p.pos.x()[j] + nc.shift[0];
-      const double yj = p.pos.y()[j] + nc.shift[1];
-      const double zj = p.pos.z()[j] + nc.shift[2];
-      const double reach = std::max(h_cell, p.h[j]);
-      // The cell's own particles always pass (gap 0), so they stay first and in order.
-      if (grid.gap2(lo.data(), xj, yj, zj) >= reach * reach) continue;
-      b.index.push_back(j);
-      b.x.push_back(xj);
-      b.y.push_back(yj);
-      b.z.push_back(zj);
-      b.vx.push_back(p.vel_pred.x()[j]);
-      b.vy.push_back(p.vel_pred.y()[j]);
-      b.vz.push_back(p.vel_pred.z()[j]);
-      b.m.push_back(p.mass[j]);
-      b.h.push_back(p.h[j]);
-      b.inv_h.push_back(inv_h[j]);
-      b.rho.push_back(p.rho[j]);
-      b.inv_rho.push_back(1.0 / p.rho[j]);
-      b.pf.push_back(pf[j]);
-      b.c.push_back(p.c[j]);
-      b.T.push_back(p.T[j]);
-    }
-  }
+  auto h_of = [&](std::size_t j) { return p.h[j]; };
+  grid.for_each_candidate(cell, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(cell), h_of,
+                          [&](std::size_t j, double xj, double yj, double zj) {
+                            b.index.push_back(j);
+                            b.x.push_back(xj);
+                            b.y.push_back(yj);
+                            b.z.push_back(zj);
+                            b.vx.push_back(p.vel_pred.x()[j]);
+                            b.vy.push_back(p.vel_pred.y()[j]);
+                            b.vz.push_back(p.vel_pred.z()[j]);
+                            b.m.push_back(p.mass[j]);
+                            b.h.push_back(p.h[j]);
+                            b.inv_h.push_back(inv_h[j]);
+                            b.rho.push_back(p.rho[j]);
+                            b.inv_rho.push_back(1.0 / p.rho[j]);
+                            b.pf.push_back(pf[j]);
+                            b.c.push_back(p.c[j]);
+                            b.T.push_back(p.T[j]);
+                          });
   b.zero_sums();
 }
 

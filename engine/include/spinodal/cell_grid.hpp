@@ -78,6 +78,24 @@ class CellGrid {
   static constexpr double kOwnerRatio = 1.5;
   void pair_cells(int c, std::vector<NeighbourCell>& out) const;
 
+  // The candidates of cell c's particles among `cells` (from neighbour_cells or
+  // pair_cells): calls visit(j, xj, yj, zj) for every particle j there, shifted to its
+  // image, that lies within max(reach_cell, reach_of(j)) of c's box. The buffers of the
+  // pair loops are filled this way; c's own particles always pass (gap 0).
+  template <class ReachOf, class Visit>
+  void for_each_candidate(int c, const std::vector<NeighbourCell>& cells, const double* x,
+                          const double* y, const double* z, double reach_cell, ReachOf&& reach_of,
+                          Visit&& visit) const {
+    const auto lo = cell_origin(c);
+    for (const NeighbourCell& nc : cells) {
+      for (std::size_t j = nc.begin; j < nc.end; ++j) {
+        const double xj = x[j] + nc.shift[0], yj = y[j] + nc.shift[1], zj = z[j] + nc.shift[2];
+        const double reach = std::max(reach_cell, reach_of(j));
+        if (gap2(lo.data(), xj, yj, zj) < reach * reach) visit(j, xj, yj, zj);
+      }
+    }
+  }
+
  private:
   void list_cells(int c, double radius, bool owned_pairs, std::vector<NeighbourCell>& out) const;
 
