@@ -220,6 +220,7 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
   const int n_cells = grid.n_cells();
   std::vector<double>& inv_h = p.scratch_pf;  // free until the force pass
   inv_h.resize(n);
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) inv_h[i] = 1.0 / p.h[i];
   drho_dh.resize(n);
   int n_threads = 1;

@@ -169,6 +169,7 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
   p.scratch_inv_h.resize(n);
   double* pf = p.scratch_pf.data();
   double* inv_h = p.scratch_inv_h.data();
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     pf[i] = p.f[i] * p.P[i] / (p.rho[i] * p.rho[i]);
     inv_h[i] = 1.0 / p.h[i];

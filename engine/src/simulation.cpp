@@ -32,6 +32,7 @@ template <typename T>
 void permute(std::vector<T>& v, const std::vector<std::int64_t>& order, std::vector<T>& scratch) {
   const std::size_t n = order.size();
   scratch.resize(n);
+#pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < n; ++k) scratch[k] = v[order[k]];
   std::copy(scratch.begin(), scratch.end(), v.begin());  // same buffer: views stay valid
 }
@@ -40,6 +41,7 @@ void permute(Vec3Array& a, const std::vector<std::int64_t>& order, std::vector<d
   const std::size_t n = order.size();
   scratch.resize(n);
   for (double* comp : {a.x(), a.y(), a.z()}) {
+#pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < n; ++k) scratch[k] = comp[order[k]];
     std::copy(scratch.begin(), scratch.end(), comp);
   }
@@ -174,6 +176,7 @@ void Simulation::step() {
   const std::size_t n = p_.n;
   const bool momentum = params_.physics.momentum;
   if (momentum) {
+#pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < 3 * n; ++k) {
       p_.vel.data[k] += half * p_.acc.data[k];
       p_.pos.data[k] += dt * p_.vel.data[k];
@@ -181,9 +184,11 @@ void Simulation::step() {
     }
     // Predict h from the continuity equation (h^3 rho = const), so that the density pass
     // usually converges at its first evaluation.
+#pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
       p_.h[i] *= std::exp(-dt * p_.drho_dt[i] / (3.0 * p_.rho[i]));
   }
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     p_.u[i] += half * p_.dudt[i];
     p_.u_pred[i] = p_.u[i] + half * p_.dudt[i];
@@ -194,8 +199,11 @@ void Simulation::step() {
   compute_state();
 
   t0 = Clock::now();
-  if (momentum)
+  if (momentum) {
+#pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < 3 * n; ++k) p_.vel.data[k] += half * p_.acc.data[k];
+  }
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) p_.u[i] += half * p_.dudt[i];
   if (params_.thermostat != ThermostatKind::none) {
     const double before = internal_energy();

@@ -11,6 +11,8 @@ TimeStepLimits next_time_step(const Particles& p, const Params& params) {
   double courant = inf, accel = inf, cond = inf;
   const bool momentum = params.physics.momentum;
   const bool conduction = params.physics.conduction && params.kappa0 > 0.0;
+  // (min is exact, so the reduction gives the same bits with any thread count.)
+#pragma omp parallel for schedule(static) reduction(min : courant, accel, cond)
   for (std::size_t i = 0; i < p.n; ++i) {
     const double h = p.h[i];
     if (momentum) {
