@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "spinodal/kernel.hpp"
+#include "spinodal/thread_sums.hpp"
 
 namespace spinodal {
 
@@ -229,13 +230,12 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
 #pragma omp single
     {
       n_threads = omp_get_num_threads();
-      thread_sums.resize(2 * n * static_cast<std::size_t>(n_threads - 1));
+      size_thread_sums(thread_sums, n, 2, n_threads);
     }
     const int t = omp_get_thread_num();
-    double* sum_w = t == 0 ? p.rho.data() : thread_sums.data() + 2 * n * (t - 1);
-    double* sum_dh = t == 0 ? drho_dh.data() : sum_w + n;
-    std::fill(sum_w, sum_w + n, 0.0);
-    std::fill(sum_dh, sum_dh + n, 0.0);
+    double* const own[2] = {p.rho.data(), drho_dh.data()};
+    double* sum_w = thread_sum_array(own, thread_sums, n, 2, 0, t);
+    double* sum_dh = thread_sum_array(own, thread_sums, n, 2, 1, t);
     std::vector<NeighbourCell> cells;
     PairBuffer b;
     // Static round-robin chunks: each thread's sums, and so the result, are the same
@@ -277,7 +277,7 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       for (int u = 1; u < n_threads; ++u) {
-        const double* s = thread_sums.data() + 2 * n * (u - 1);
+        const double* s = thread_sum_block(thread_sums, n, 2, 0, u);
         p.rho[i] += s[i];
         drho_dh[i] += s[n + i];
       }

@@ -8,6 +8,7 @@
 
 #include "spinodal/kernel.hpp"
 #include "spinodal/pair_physics.hpp"
+#include "spinodal/thread_sums.hpp"
 
 namespace spinodal {
 
@@ -182,18 +183,14 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
     {
       // Six sums per particle for every thread after the first.
       n_threads = omp_get_num_threads();
-      p.scratch_thread_sums.resize(6 * n * static_cast<std::size_t>(n_threads - 1));
+      size_thread_sums(p.scratch_thread_sums, n, 6, n_threads);
     }
     const int t = omp_get_thread_num();
-    ForceSums out{};
-    if (t == 0) {
-      out = {p.acc.x(), p.acc.y(), p.acc.z(), p.dudt.data(), p.drho_dt.data(), p.vsig.data()};
-    } else {
-      double* s = p.scratch_thread_sums.data() + 6 * n * static_cast<std::size_t>(t - 1);
-      out = {s, s + n, s + 2 * n, s + 3 * n, s + 4 * n, s + 5 * n};
-    }
-    for (double* a : {out.ax, out.ay, out.az, out.dudt, out.div, out.vsig})
-      std::fill(a, a + n, 0.0);
+    double* const own[6] = {p.acc.x(),     p.acc.y(),        p.acc.z(),
+                            p.dudt.data(), p.drho_dt.data(), p.vsig.data()};
+    double* a[6];
+    for (int k = 0; k < 6; ++k) a[k] = thread_sum_array(own, p.scratch_thread_sums, n, 6, k, t);
+    ForceSums out{a[0], a[1], a[2], a[3], a[4], a[5]};
 
     std::vector<NeighbourCell> cells;
     ForceBuffer b;
@@ -210,7 +207,7 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       for (int u = 1; u < n_threads; ++u) {
-        const double* s = p.scratch_thread_sums.data() + 6 * n * static_cast<std::size_t>(u - 1);
+        const double* s = thread_sum_block(p.scratch_thread_sums, n, 6, 0, u);
         p.acc.x()[i] += s[i];
         p.acc.y()[i] += s[n + i];
         p.acc.z()[i] += s[2 * n + i];
