@@ -176,12 +176,15 @@ HSolution solve_smoothing_length(const Candidates& cand, double h_guess, double 
 struct PairBuffer {
   std::vector<std::size_t> index;
   std::vector<double> x, y, z, m, inv_h, rho, drho_dh;
+  // Velocities and the velocity-gradient sums (Balsara switch only).
+  std::vector<double> vx, vy, vz, div, curl_x, curl_y, curl_z;
   void clear() {
     index.clear();
-    for (auto* v : {&x, &y, &z, &m, &inv_h}) v->clear();
+    for (auto* v : {&x, &y, &z, &m, &inv_h, &vx, &vy, &vz}) v->clear();
   }
 };
 
+template <bool kVelocity>
 void fill_pair_buffer(const Particles& p, const CellGrid& grid, int c, const double* inv_h,
                       const std::vector<NeighbourCell>& cells, PairBuffer& b) {
   b.clear();
@@ -194,9 +197,24 @@ void fill_pair_buffer(const Particles& p, const CellGrid& grid, int c, const dou
                             b.z.push_back(zj);
                             b.m.push_back(p.mass[j]);
                             b.inv_h.push_back(inv_h[j]);
+                            if constexpr (kVelocity) {
+                              b.vx.push_back(p.vel_pred.x()[j]);
+                              b.vy.push_back(p.vel_pred.y()[j]);
+                              b.vz.push_back(p.vel_pred.z()[j]);
+                            }
                           });
   b.rho.assign(b.x.size(), 0.0);
   b.drho_dh.assign(b.x.size(), 0.0);
+  if constexpr (kVelocity)
+    for (auto* v : {&b.div, &b.curl_x, &b.curl_y, &b.curl_z}) v->assign(b.x.size(), 0.0);
+}
+
+// (1 + 5q)(1 - q)^5_+: the kernel gradient factor F = (dW/dr)/r in units of
+// -norm (56/3) h^-5 (kernel.hpp), branch-free.
+inline double gradient_shape(double q) {
+  const double t = std::max(1.0 - q, 0.0);
+  const double t2 = t * t;
+  return (1.0 + 5.0 * q) * t2 * t2 * t;
 }
 
 // The kernel sums of one pair from q = r/h: w(q) and 3 w + q dw/dq, in units of
@@ -215,6 +233,41 @@ inline KernelSums kernel_sums(double q) {
 // rho_i(h_i) and drho_i/dh_i at the present h of every particle, every pair once: the
 // pass that serves almost every step, since h was predicted from continuity. Writes
 // p.rho and (in units of -norm h^-4, scaled below) the h derivative into `drho_dh`.
+// div v_i and |curl v_i| (balsara.hpp) of one particle at its final h, from every image
+// of its neighbours in `cells` (which must cover h): the slow path for the particles the
+// Newton solve moved, whose sums from the pair pass belong to the predicted h. Only h_i
+// enters (grad_i W(r_ij, h_i)), so nothing else changes.
+void velocity_gradient_of(Particles& p, const CellGrid& grid, std::size_t i,
+                          const std::vector<NeighbourCell>& cells) {
+  const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
+  const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i], vzi = p.vel_pred.z()[i];
+  const double h = p.h[i], inv_h = 1.0 / h;
+  double div = 0.0, cx = 0.0, cy = 0.0, cz = 0.0;
+  for (const NeighbourCell& nc : cells) {
+    if (grid.box_gap2(nc, xi, yi, zi) >= h * h) continue;
+    for (std::size_t j = nc.begin; j < nc.end; ++j) {
+      const double dx = xi - p.pos.x()[j] - nc.shift[0];
+      const double dy = yi - p.pos.y()[j] - nc.shift[1];
+      const double dz = zi - p.pos.z()[j] - nc.shift[2];
+      const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (!(r < h)) continue;  // also the particle itself (r = 0 adds nothing anyway)
+      const double dvx = vxi - p.vel_pred.x()[j], dvy = vyi - p.vel_pred.y()[j];
+      const double dvz = vzi - p.vel_pred.z()[j];
+      const double g = p.mass[j] * gradient_shape(r * inv_h);
+      div += g * (dvx * dx + dvy * dy + dvz * dz);
+      cx += g * (dvy * dz - dvz * dy);
+      cy += g * (dvz * dx - dvx * dz);
+      cz += g * (dvx * dy - dvy * dx);
+    }
+  }
+  const double inv_h2 = inv_h * inv_h;
+  const double scale = kWendlandC4Norm * (56.0 / 3.0) * inv_h2 * inv_h2 * inv_h / p.rho[i];
+  p.div_v[i] = scale * div;
+  p.curl_v[i] = scale * std::sqrt(cx * cx + cy * cy + cz * cz);
+}
+
+// With kVelocity, also div v and curl v (balsara.hpp), every pair once, in the same pass.
+template <bool kVelocity>
 void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
                           std::vector<double>& thread_sums) {
   const std::size_t n = p.n;
@@ -224,18 +277,32 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) inv_h[i] = 1.0 / p.h[i];
   drho_dh.resize(n);
+  // The curl components are summed in vectors of their own, folded into |curl v| at the end.
+  std::vector<double> curl_y, curl_z;
+  if constexpr (kVelocity) {
+    p.div_v.resize(n);
+    p.curl_v.resize(n);
+    curl_y.resize(n);
+    curl_z.resize(n);
+  }
+  constexpr int kSums = kVelocity ? 6 : 2;
   int n_threads = 1;
 #pragma omp parallel
   {
 #pragma omp single
     {
       n_threads = omp_get_num_threads();
-      size_thread_sums(thread_sums, n, 2, n_threads);
+      size_thread_sums(thread_sums, n, kSums, n_threads);
     }
     const int t = omp_get_thread_num();
-    double* const own[2] = {p.rho.data(), drho_dh.data()};
-    double* sum_w = thread_sum_array(own, thread_sums, n, 2, 0, t);
-    double* sum_dh = thread_sum_array(own, thread_sums, n, 2, 1, t);
+    double* const own[6] = {p.rho.data(),    drho_dh.data(), p.div_v.data(),
+                            p.curl_v.data(), curl_y.data(),  curl_z.data()};
+    double* sum_w = thread_sum_array(own, thread_sums, n, kSums, 0, t);
+    double* sum_dh = thread_sum_array(own, thread_sums, n, kSums, 1, t);
+    double* sum_div = kVelocity ? thread_sum_array(own, thread_sums, n, kSums, 2, t) : nullptr;
+    double* sum_cx = kVelocity ? thread_sum_array(own, thread_sums, n, kSums, 3, t) : nullptr;
+    double* sum_cy = kVelocity ? thread_sum_array(own, thread_sums, n, kSums, 4, t) : nullptr;
+    double* sum_cz = kVelocity ? thread_sum_array(own, thread_sums, n, kSums, 5, t) : nullptr;
     std::vector<NeighbourCell> cells;
     PairBuffer b;
     // Static round-robin chunks: each thread's sums, and so the result, are the same
@@ -244,27 +311,67 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
     for (int c = 0; c < n_cells; ++c) {
       if (grid.cell_begin(c) == grid.cell_end(c)) continue;
       grid.pair_cells(c, cells);
-      fill_pair_buffer(p, grid, c, inv_h.data(), cells, b);
+      fill_pair_buffer<kVelocity>(p, grid, c, inv_h.data(), cells, b);
       const std::size_t nb = b.x.size();
       const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
       const double *bm = b.m.data(), *binv_h = b.inv_h.data();
+      const double *bvx = b.vx.data(), *bvy = b.vy.data(), *bvz = b.vz.data();
       double *jw = b.rho.data(), *jdh = b.drho_dh.data();
+      double *jdiv = b.div.data(), *jcx = b.curl_x.data(), *jcy = b.curl_y.data(),
+             *jcz = b.curl_z.data();
       const std::size_t first = grid.cell_begin(c);
       for (std::size_t i = first; i < grid.cell_end(c); ++i) {
         const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
         const double m_i = p.mass[i], inv_hi = inv_h[i];
         // The self term, W(0, h_i) m_i: w(0) = 1, 3 w + q dw/dq = 3.
         double w_i = m_i, dh_i = 3.0 * m_i;
+        if constexpr (!kVelocity) {
 #pragma omp simd reduction(+ : w_i, dh_i)
-        for (std::size_t k = i - first + 1; k < nb; ++k) {
-          const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
-          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-          const KernelSums si = kernel_sums(r * inv_hi);
-          const KernelSums sj = kernel_sums(r * binv_h[k]);
-          w_i += bm[k] * si.w;
-          dh_i += bm[k] * si.dh;
-          jw[k] += m_i * sj.w;
-          jdh[k] += m_i * sj.dh;
+          for (std::size_t k = i - first + 1; k < nb; ++k) {
+            const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
+            const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+            const KernelSums si = kernel_sums(r * inv_hi);
+            const KernelSums sj = kernel_sums(r * binv_h[k]);
+            w_i += bm[k] * si.w;
+            dh_i += bm[k] * si.dh;
+            jw[k] += m_i * sj.w;
+            jdh[k] += m_i * sj.dh;
+          }
+        } else {
+          const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i];
+          const double vzi = p.vel_pred.z()[i];
+          double div_i = 0.0, cx_i = 0.0, cy_i = 0.0, cz_i = 0.0;
+#pragma omp simd reduction(+ : w_i, dh_i, div_i, cx_i, cy_i, cz_i)
+          for (std::size_t k = i - first + 1; k < nb; ++k) {
+            const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
+            const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+            const KernelSums si = kernel_sums(r * inv_hi);
+            const KernelSums sj = kernel_sums(r * binv_h[k]);
+            w_i += bm[k] * si.w;
+            dh_i += bm[k] * si.dh;
+            jw[k] += m_i * sj.w;
+            jdh[k] += m_i * sj.dh;
+            // v_ij . r_ij and v_ij x r_ij are the same seen from j (both factors flip).
+            const double dvx = vxi - bvx[k], dvy = vyi - bvy[k], dvz = vzi - bvz[k];
+            const double v_dot_r = dvx * dx + dvy * dy + dvz * dz;
+            const double cx = dvy * dz - dvz * dy, cy = dvz * dx - dvx * dz,
+                         cz = dvx * dy - dvy * dx;
+            const double gi = bm[k] * gradient_shape(r * inv_hi);
+            const double gj = m_i * gradient_shape(r * binv_h[k]);
+            div_i += gi * v_dot_r;
+            cx_i += gi * cx;
+            cy_i += gi * cy;
+            cz_i += gi * cz;
+            jdiv[k] += gj * v_dot_r;
+            jcx[k] += gj * cx;
+            jcy[k] += gj * cy;
+            jcz[k] += gj * cz;
+          }
+          const std::size_t li = i - first;
+          jdiv[li] += div_i;
+          jcx[li] += cx_i;
+          jcy[li] += cy_i;
+          jcz[li] += cz_i;
         }
         jw[i - first] += w_i;
         jdh[i - first] += dh_i;
@@ -272,29 +379,53 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
       for (std::size_t k = 0; k < nb; ++k) {
         sum_w[b.index[k]] += jw[k];
         sum_dh[b.index[k]] += jdh[k];
+        if constexpr (kVelocity) {
+          sum_div[b.index[k]] += jdiv[k];
+          sum_cx[b.index[k]] += jcx[k];
+          sum_cy[b.index[k]] += jcy[k];
+          sum_cz[b.index[k]] += jcz[k];
+        }
       }
     }
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       for (int u = 1; u < n_threads; ++u) {
-        const double* s = thread_sum_block(thread_sums, n, 2, 0, u);
+        const double* s = thread_sum_block(thread_sums, n, kSums, 0, u);
         p.rho[i] += s[i];
         drho_dh[i] += s[n + i];
+        if constexpr (kVelocity) {
+          p.div_v[i] += s[2 * n + i];
+          p.curl_v[i] += s[3 * n + i];
+          curl_y[i] += s[4 * n + i];
+          curl_z[i] += s[5 * n + i];
+        }
       }
       const double inv_h3 = inv_h[i] * inv_h[i] * inv_h[i];
       p.rho[i] *= kWendlandC4Norm * inv_h3;
       drho_dh[i] *= -kWendlandC4Norm * inv_h3 * inv_h[i];
+      if constexpr (kVelocity) {
+        // F = -norm (56/3) h^-5 gradient_shape: div v_i = -(1/rho_i) sum m_j F v_ij . r_ij.
+        const double scale =
+            kWendlandC4Norm * (56.0 / 3.0) * inv_h3 * inv_h[i] * inv_h[i] / p.rho[i];
+        p.div_v[i] *= scale;
+        const double cx = p.curl_v[i], cy = curl_y[i], cz = curl_z[i];
+        p.curl_v[i] = scale * std::sqrt(cx * cx + cy * cy + cz * cz);
+      }
     }
   }
 }
 
 }  // namespace
 
-DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance) {
+DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
+                             bool velocity_gradient) {
   // First the sums at the present (predicted) h, pair-symmetric; then a Newton solve,
   // cell by cell, for the particles whose kernel does not yet hold N_ngb masses.
   std::vector<double>& drho_dh = p.scratch_inv_h;  // free until the force pass
-  density_at_present_h(p, grid, drho_dh, p.scratch_thread_sums);
+  if (velocity_gradient)
+    density_at_present_h<true>(p, grid, drho_dh, p.scratch_thread_sums);
+  else
+    density_at_present_h<false>(p, grid, drho_dh, p.scratch_thread_sums);
   constexpr double k4pi3 = 4.0 * kPi / 3.0;
   long iterations = static_cast<long>(p.n), wide = 0;
   long too_wide = -1;  // a particle whose h would exceed the box
@@ -348,6 +479,8 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
           p.h[i] = sol.h;
           p.rho[i] = sol.rho;
           drho_dh[i] = sol.drho_dh;
+          if (velocity_gradient)
+            velocity_gradient_of(p, grid, i, r_wide > radius ? wide_cells : cells);
         }
       }
       for (std::size_t i = begin; i < end; ++i) {

@@ -29,11 +29,12 @@ struct ForceSums {
 // buffered particles, added to their sums once the cell is done.
 struct ForceBuffer {
   std::vector<std::size_t> index;
-  std::vector<double> x, y, z, vx, vy, vz, m, h, inv_h, rho, inv_rho, pf, c, T;
+  std::vector<double> x, y, z, vx, vy, vz, m, h, inv_h, rho, inv_rho, pf, c, c_visc, balsara, T;
   std::vector<double> ax, ay, az, dudt, div, vsig;
   void clear() {
     index.clear();
-    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &m, &h, &inv_h, &rho, &inv_rho, &pf, &c, &T})
+    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &m, &h, &inv_h, &rho, &inv_rho, &pf, &c, &c_visc,
+                    &balsara, &T})
       v->clear();
   }
   void zero_sums() {
@@ -62,6 +63,8 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
                             b.inv_rho.push_back(1.0 / p.rho[j]);
                             b.pf.push_back(pf[j]);
                             b.c.push_back(p.c[j]);
+                            b.c_visc.push_back(p.c_visc[j]);
+                            b.balsara.push_back(p.balsara[j]);
                             b.T.push_back(p.T[j]);
                           });
   b.zero_sums();
@@ -81,6 +84,7 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
   const double *bm = b.m.data(), *bh = b.h.data(), *binv_h = b.inv_h.data();
   const double *brho = b.rho.data(), *binv_rho = b.inv_rho.data();
   const double *bpf = b.pf.data(), *bc = b.c.data(), *bT = b.T.data();
+  const double *bcv = b.c_visc.data(), *bbal = b.balsara.data();
   double *jax = b.ax.data(), *jay = b.ay.data(), *jaz = b.az.data();
   double *jdudt = b.dudt.data(), *jdiv = b.div.data(), *jvsig = b.vsig.data();
   const std::size_t first = grid.cell_begin(cell);
@@ -89,6 +93,7 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
     const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i], vzi = p.vel_pred.z()[i];
     const double m_i = p.mass[i], hi2 = p.h[i] * p.h[i], inv_hi = inv_h[i];
     const double rho_i = p.rho[i], pf_i = pf[i], c_i = p.c[i], T_i = p.T[i];
+    const double cv_i = p.c_visc[i], bal_i = p.balsara[i];
     const double kappa_i = kappa0 * rho_i, inv_rho_i = 1.0 / rho_i;
     double ax = 0.0, ay = 0.0, az = 0.0, dudt = 0.0, div = 0.0;
     double vsig_max = 2.0 * c_i;
@@ -120,7 +125,12 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
         vsig_max = std::max(vsig_max, in_range * v_sig);
         jvsig[k] = std::max(jvsig[k], in_range * v_sig);
         if constexpr (kViscosity) {
-          const double pi = gadget2_viscosity(alpha, w, v_sig, rho_i, brho[k]);
+          // The viscosity's own sound speed (Params::viscosity_sound_speed) and the
+          // Balsara factors (1 when the switch is off); v_sig above, for the Courant
+          // condition, keeps the safe repulsive-part speed.
+          const double v_sig_visc = cv_i + bcv[k] - 3.0 * w;
+          const double pi =
+              0.5 * (bal_i + bbal[k]) * gadget2_viscosity(alpha, w, v_sig_visc, rho_i, brho[k]);
           s_i += viscous_acceleration_factor(m_j, pi, F_bar);
           s_j += viscous_acceleration_factor(m_i, pi, F_bar);
           du_i += viscous_heating(m_j, pi, F_bar, v_dot_r);

@@ -56,6 +56,7 @@ void check_params(const Params& p, const std::array<double, 3>& box, std::size_t
   if (!(p.eos.k_b > 0.0)) fail("k_b must be > 0");
   if (p.eos.a < 0.0 || p.eos.b < 0.0) fail("a and b must be >= 0");
   if (p.alpha_visc < 0.0) fail("alpha_visc must be >= 0");
+  if (!(p.gadget_gamma > 0.0)) fail("gadget_gamma must be > 0");
   if (p.kappa0 < 0.0) fail("kappa0 must be >= 0");
   if (!(p.dt_max > 0.0)) fail("dt_max must be > 0");
   if (!(p.courant > 0.0)) fail("courant must be > 0");
@@ -140,7 +141,10 @@ void Simulation::compute_state() {
     grid_.update_cell_hmax(p_.h.data());
     timers_.neighbour_search += seconds_since(t0);
     t0 = Clock::now();
-    const DensityStats s = compute_density(p_, grid_, params_.n_ngb, params_.h_tolerance);
+    const bool velocity_gradient =
+        params_.balsara && params_.physics.momentum && params_.physics.viscosity;
+    const DensityStats s =
+        compute_density(p_, grid_, params_.n_ngb, params_.h_tolerance, velocity_gradient);
     if (s.too_wide >= 0)
       throw NumericalFailure(p_.id[s.too_wide], "h", p_.h[s.too_wide], time_,
                              "the smoothing length for n_ngb neighbours exceeds the box (the "
@@ -152,7 +156,7 @@ void Simulation::compute_state() {
     // Frozen particles keep their density: one density pass serves the whole run.
     density_valid_ = !params_.physics.momentum;
   }
-  update_thermodynamics(p_, params_.eos, p_.u_pred.data(), time_);
+  update_thermodynamics(p_, params_, p_.u_pred.data(), time_);
   timers_.density += seconds_since(t0);
   t0 = Clock::now();
   compute_forces(p_, grid_, params_);
@@ -166,7 +170,7 @@ void Simulation::compute_state() {
   timers_.forces += seconds_since(t0);
 }
 
-void Simulation::refresh_derived() { update_thermodynamics(p_, params_.eos, p_.u.data(), time_); }
+void Simulation::refresh_derived() { update_thermodynamics(p_, params_, p_.u.data(), time_); }
 
 void Simulation::step() {
   if (forces_stale_) prepare_forces();
@@ -289,9 +293,26 @@ std::size_t Simulation::memory_bytes() const {
   std::size_t bytes = 0;
   for (const auto* v : {&p_.pos.data, &p_.vel.data, &p_.vel_pred.data, &p_.acc.data})
     bytes += v->capacity() * sizeof(double);
-  for (const auto* v :
-       {&p_.mass, &p_.u, &p_.u_pred, &p_.h, &p_.rho, &p_.f, &p_.P, &p_.T, &p_.c, &p_.dudt, &p_.vsig,
-        &p_.drho_dt, &p_.scratch_pf, &p_.scratch_inv_h, &p_.scratch_thread_sums, &scratch_})
+  for (const auto* v : {&p_.mass,
+                        &p_.u,
+                        &p_.u_pred,
+                        &p_.h,
+                        &p_.rho,
+                        &p_.f,
+                        &p_.P,
+                        &p_.T,
+                        &p_.c,
+                        &p_.c_visc,
+                        &p_.balsara,
+                        &p_.div_v,
+                        &p_.curl_v,
+                        &p_.dudt,
+                        &p_.vsig,
+                        &p_.drho_dt,
+                        &p_.scratch_pf,
+                        &p_.scratch_inv_h,
+                        &p_.scratch_thread_sums,
+                        &scratch_})
     bytes += v->capacity() * sizeof(double);
   bytes += (p_.id.capacity() + order_.capacity() + scratch_id_.capacity()) * sizeof(std::int64_t);
   return bytes + grid_.memory_bytes();

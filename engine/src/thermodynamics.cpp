@@ -2,13 +2,34 @@
 
 #include <cmath>
 
+#include "spinodal/balsara.hpp"
 #include "spinodal/errors.hpp"
 
 namespace spinodal {
 
-void update_thermodynamics(Particles& p, const VdwEos& eos, const double* u, double time) {
+namespace {
+
+double viscosity_sound_speed(const VdwEos& eos, const Params& params, double rho, double T,
+                             double P, double c_sig) {
+  switch (params.viscosity_sound_speed) {
+    case ViscositySoundSpeed::adiabatic:
+      return eos.adiabatic_sound_speed(rho, T);
+    case ViscositySoundSpeed::gadget2:
+      return VdwEos::gadget2_sound_speed(rho, P, params.gadget_gamma);
+    case ViscositySoundSpeed::repulsive:
+      break;
+  }
+  return c_sig;
+}
+
+}  // namespace
+
+void update_thermodynamics(Particles& p, const Params& params, const double* u, double time) {
+  const VdwEos& eos = params.eos;
   const double rho_max = eos.max_density();
   const long n = static_cast<long>(p.n);
+  // The Balsara factors need div v and curl v from this step's density pass.
+  const bool balsara = params.balsara && p.div_v.size() == p.n;
   long bad = -1;
 #pragma omp parallel for schedule(static) reduction(max : bad)
   for (long i = 0; i < n; ++i) {
@@ -19,8 +40,12 @@ void update_thermodynamics(Particles& p, const VdwEos& eos, const double* u, dou
       bad = std::max(bad, i);
       continue;
     }
-    p.P[i] = eos.pressure(rho, T);
-    p.c[i] = eos.signal_speed(rho, T);
+    const double P = eos.pressure(rho, T);
+    const double c_sig = eos.signal_speed(rho, T);
+    p.P[i] = P;
+    p.c[i] = c_sig;
+    p.c_visc[i] = viscosity_sound_speed(eos, params, rho, T, P, c_sig);
+    if (balsara) p.balsara[i] = balsara_factor(p.div_v[i], p.curl_v[i], p.c_visc[i], p.h[i]);
   }
   if (bad < 0) return;
   const double rho = p.rho[bad];

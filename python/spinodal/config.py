@@ -45,6 +45,7 @@ __all__ = [
     "ConductionConfig",
     "ConfigError",
     "EosConfig",
+    "NoiseConfig",
     "OutputConfig",
     "PhysicsConfig",
     "QuenchConfig",
@@ -110,6 +111,26 @@ class SphConfig(_Section):
     )
     alpha_visc: float = _number(
         1.0, "artificial viscosity strength α (Gadget-2 form, eq. 11)", ge=0
+    )
+    viscosity_sound_speed: Literal["repulsive", "adiabatic", "gadget2"] = Field(
+        "repulsive",
+        description=(
+            "sound speed c_i in the viscosity's v_sig = c_i + c_j − 3w (eq. 11): "
+            "'repulsive': √(2k_bT)/(1 − bρ), the repulsive part of eq. 12; "
+            "'adiabatic': √max(c_s², 0); 'gadget2': Gadget-2's √(γP/ρ) with γ = "
+            "sph.gadget_gamma, 0 where P ≤ 0. The Courant condition always uses "
+            "'repulsive'"
+        ),
+    )
+    gadget_gamma: float = _number(
+        5.0 / 3.0, "Gadget-2's adiabatic index γ in its sound speed √(γP/ρ)", gt=0
+    )
+    balsara: bool = Field(
+        False,
+        description=(
+            "Gadget-2's Balsara switch: the viscosity scaled by (f_i + f_j)/2, "
+            "f = |∇·v| / (|∇·v| + |∇×v| + 10⁻⁴ c/h)"
+        ),
     )
 
 
@@ -194,13 +215,47 @@ class OutputConfig(_Section):
         return sorted(set(value))
 
 
+class NoiseConfig(_Section):
+    """Initial noise, added to the initial conditions at the start of a run."""
+
+    jitter: float = _number(
+        0.0,
+        "Gaussian position jitter, standard deviation per component in mean spacings "
+        "(V/N)^(1/3); 0 leaves the positions as in the file",
+        ge=0,
+        le=1,
+    )
+    sigma_rho: float | None = Field(
+        None,
+        description=(
+            "target density scatter σ_ρ (standard deviation of the SPH density at "
+            "sph.n_ngb), reached by choosing the jitter; null keeps the file's "
+            "(paper: 3.5e-4 at N = 10⁵, N_ngb = 250)"
+        ),
+        json_schema_extra={"range": "> 0, or null; not together with jitter"},
+    )
+    velocities: Literal["keep", "zero"] = Field(
+        "keep", description="'zero' removes the velocities of the initial conditions"
+    )
+    seed: int = Field(0, ge=0, description="seed of the jitter's random numbers")
+
+    @model_validator(mode="after")
+    def _check_target(self) -> NoiseConfig:
+        if self.sigma_rho is not None:
+            if not (math.isfinite(self.sigma_rho) and self.sigma_rho > 0):
+                raise _custom("sigma_rho", f"must be > 0 or null (got {self.sigma_rho!r})")
+            if self.jitter > 0:
+                raise _custom("sigma_rho", "give either noise.jitter or noise.sigma_rho, not both")
+        return self
+
+
 class CheckpointConfig(_Section):
     """Restart files."""
 
     interval_wall_s: float = _number(600.0, "wall-clock seconds between checkpoints", gt=0)
 
 
-_SECTIONS = ("eos", "sph", "conduction", "thermostat", "time", "physics", "output")
+_SECTIONS = ("eos", "sph", "conduction", "thermostat", "time", "physics", "noise", "output")
 
 
 class RunConfig(_Section):
@@ -221,6 +276,7 @@ class RunConfig(_Section):
     )
     time: TimeConfig = Field(default_factory=TimeConfig, description="time stepping")
     physics: PhysicsConfig = Field(default_factory=PhysicsConfig, description="physics switches")
+    noise: NoiseConfig = Field(default_factory=NoiseConfig, description="initial noise")
     output: OutputConfig = Field(default_factory=OutputConfig, description="output")
     checkpoint: CheckpointConfig = Field(
         default_factory=CheckpointConfig, description="checkpoints"

@@ -23,6 +23,12 @@ _KINDS = {
     "timescale": _engine.ThermostatKind.timescale,
 }
 
+_SOUND_SPEEDS = {
+    "repulsive": _engine.ViscositySoundSpeed.repulsive,
+    "adiabatic": _engine.ViscositySoundSpeed.adiabatic,
+    "gadget2": _engine.ViscositySoundSpeed.gadget2,
+}
+
 
 def make_params(config: RunConfig) -> _engine.Params:
     """Engine parameters from a validated run configuration."""
@@ -30,6 +36,9 @@ def make_params(config: RunConfig) -> _engine.Params:
     p.a, p.b, p.k_b = config.eos.a, config.eos.b, config.eos.k_b
     p.n_ngb = config.sph.n_ngb
     p.alpha_visc = config.sph.alpha_visc
+    p.viscosity_sound_speed = _SOUND_SPEEDS[config.sph.viscosity_sound_speed]
+    p.gadget_gamma = config.sph.gadget_gamma
+    p.balsara = config.sph.balsara
     p.kappa0 = config.conduction.kappa0
     p.thermostat = _KINDS[config.thermostat.kind]
     p.T0 = config.thermostat.T0

@@ -71,6 +71,11 @@ def pressure(rho: np.ndarray, T: np.ndarray, eos: EosParams) -> np.ndarray:
     return rho * eos.k_b * T / (1.0 - eos.b * rho) - eos.a * rho**2
 
 
+def sound_speed_sq(rho: np.ndarray, T: np.ndarray, eos: EosParams) -> np.ndarray:
+    """(dP/drho)_s of eqs. 12-13: 2 k_b T / (1 - b rho)^2 - 2 a rho."""
+    return 2.0 * eos.k_b * T / (1.0 - eos.b * rho) ** 2 - 2.0 * eos.a * rho
+
+
 def density_and_f(
     pos: np.ndarray, mass: np.ndarray, h: np.ndarray, box: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -108,6 +113,8 @@ def rates(
     box: np.ndarray,
     alpha: float,
     kappa0: float,
+    c_visc: np.ndarray | None = None,
+    balsara: np.ndarray | None = None,
 ) -> Rates:
     """dv_i/dt and du_i/dt summed over all pairs with 0 < r_ij < max(h_i, h_j):
 
@@ -115,7 +122,9 @@ def rates(
     - eq. 8: du_i/dt = f_i P_i/rho_i^2 sum_j m_j v_ij . grad_i W(h_i)
     - eq. 11 (Gadget-2): for v_ij . r_ij < 0, w = v_ij . r_ij / r, v_sig = c_i + c_j - 3 w,
       Pi_ij = -alpha v_sig w / (2 rho_bar); dv_i/dt -= sum_j m_j Pi_ij grad_i W_bar and
-      du_i/dt += 1/2 sum_j m_j Pi_ij v_ij . grad_i W_bar, W_bar = (W(h_i) + W(h_j)) / 2
+      du_i/dt += 1/2 sum_j m_j Pi_ij v_ij . grad_i W_bar, W_bar = (W(h_i) + W(h_j)) / 2;
+      with ``c_visc`` the viscosity's v_sig takes it in place of c (the Courant vsig keeps
+      c), with ``balsara`` Pi_ij is scaled by (f_i + f_j) / 2
     - eq. 9 with kappa = kappa0 rho (eq. 10), heat from hot to cold:
       du_i/dt += sum_j m_j/(rho_i rho_j) (kappa_i + kappa_j) (T_i - T_j) F_bar.
     """
@@ -134,7 +143,11 @@ def rates(
 
     w = np.where(pair & (v_dot_r < 0.0), v_dot_r / r_safe, 0.0)
     v_sig = c[:, None] + c[None, :] - 3.0 * w
-    pi = -alpha * v_sig * w / (rho[:, None] + rho[None, :])
+    cv = c if c_visc is None else c_visc
+    v_sig_visc = cv[:, None] + cv[None, :] - 3.0 * w
+    pi = -alpha * v_sig_visc * w / (rho[:, None] + rho[None, :])
+    if balsara is not None:
+        pi = pi * 0.5 * (balsara[:, None] + balsara[None, :])
 
     s_pressure = -mj * (pf[:, None] * F_i + pf[None, :] * F_j)
     s_viscous = -mj * pi * F_bar
@@ -160,3 +173,25 @@ def rates(
         conduction=cond,
         vsig=vsig,
     )
+
+
+def velocity_gradient(
+    pos: np.ndarray,
+    vel: np.ndarray,
+    mass: np.ndarray,
+    h: np.ndarray,
+    rho: np.ndarray,
+    box: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Gadget-2's div v_i = -(1/rho_i) sum_j m_j v_ij . grad_i W(r_ij, h_i) and |curl v_i|
+    = |(1/rho_i) sum_j m_j v_ij x grad_i W(r_ij, h_i)| (density.c), brute force."""
+    d, r = separations(pos, box)
+    n = len(mass)
+    pair = (r < h[:, None]) & ~np.eye(n, dtype=bool)
+    F = np.where(pair, kernel_gradient_factor(np.where(pair, r, 1.0), h[:, None]), 0.0)
+    dv = vel[:, None, :] - vel[None, :, :]
+    grad = F[:, :, None] * d  # grad_i W(r_ij, h_i)
+    w = mass[None, :, None]
+    div = -np.sum(w[..., 0] * np.sum(dv * grad, axis=-1), axis=1) / rho
+    curl = np.sum(w * np.cross(dv, grad), axis=1) / rho[:, None]
+    return div, np.linalg.norm(curl, axis=1)

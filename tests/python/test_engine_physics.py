@@ -147,12 +147,23 @@ def random_fluid() -> dict[str, np.ndarray]:
 
 
 @pytest.mark.parametrize(
-    ("momentum", "viscosity", "conduction"),
-    [(True, True, True), (True, False, False), (False, False, True)],
-    ids=["all", "pressure-only", "conduction-only"],
+    ("momentum", "viscosity", "conduction", "sound_speed", "balsara"),
+    [
+        (True, True, True, "repulsive", False),
+        (True, False, False, "repulsive", False),
+        (False, False, True, "repulsive", False),
+        (True, True, True, "adiabatic", False),
+        (True, True, True, "gadget2", True),
+    ],
+    ids=["all", "pressure-only", "conduction-only", "adiabatic-c", "gadget2-c-balsara"],
 )
 def test_density_and_forces_match_brute_force(
-    random_fluid: dict[str, np.ndarray], momentum: bool, viscosity: bool, conduction: bool
+    random_fluid: dict[str, np.ndarray],
+    momentum: bool,
+    viscosity: bool,
+    conduction: bool,
+    sound_speed: str,
+    balsara: bool,
 ) -> None:
     n_ngb, alpha, kappa0, h_tol = 64, 1.0, 0.05, 1e-10
     p = make_params(
@@ -163,6 +174,8 @@ def test_density_and_forces_match_brute_force(
         momentum=momentum,
         viscosity=viscosity,
         conduction=conduction,
+        viscosity_sound_speed=getattr(E.ViscositySoundSpeed, sound_speed),
+        balsara=balsara,
     )
     f = random_fluid
     sim = E.Simulation(f["pos"], f["vel"], f["mass"], f["u"], BOX_A, p)
@@ -191,7 +204,27 @@ def test_density_and_forces_match_brute_force(
     np.testing.assert_allclose(sim.P, P, rtol=1e-12, atol=1e-12 * np.abs(P).max())
     np.testing.assert_allclose(sim.c, c, rtol=1e-12)
 
-    r = ref.rates(pos, vel, mass, h, rho, fgrad, P, T, c, BOX_A, alpha, kappa0)
+    # The viscosity's sound speed (sph.viscosity_sound_speed) and the Balsara factor.
+    c_visc = {
+        "repulsive": c,
+        "adiabatic": np.sqrt(np.maximum(ref.sound_speed_sq(rho, T, eos), 0.0)),
+        "gadget2": np.sqrt(5.0 / 3.0 * np.maximum(P, 0.0) / rho),
+    }[sound_speed]
+    np.testing.assert_allclose(sim.c_visc, c_visc, rtol=1e-12, atol=1e-14)
+    if sound_speed != "repulsive":  # the options really differ on this fluid
+        assert np.mean(np.abs(c_visc - c) / c) > 0.1
+    f_balsara = None
+    if balsara:
+        # div v and |curl v| against brute force (measured 1e-15), then Gadget-2's factor.
+        div, curl = ref.velocity_gradient(pos, vel, mass, h, rho, BOX_A)
+        np.testing.assert_allclose(sim.div_v, div, rtol=1e-10, atol=1e-12 * np.abs(div).max())
+        np.testing.assert_allclose(sim.curl_v, curl, rtol=1e-10, atol=1e-12 * curl.max())
+        f_balsara = np.abs(div) / (np.abs(div) + curl + 1e-4 * c_visc / h)
+        np.testing.assert_allclose(sim.balsara, f_balsara, rtol=1e-10)
+        assert 0.05 < f_balsara.mean() < 0.95  # neither limit: the factor matters here
+    else:
+        assert np.all(np.asarray(sim.balsara) == 1.0)
+    r = ref.rates(pos, vel, mass, h, rho, fgrad, P, T, c, BOX_A, alpha, kappa0, c_visc, f_balsara)
     zero3, zero = np.zeros_like(r.acc_pressure), np.zeros_like(r.work)
     acc = (r.acc_pressure if momentum else zero3) + (r.acc_viscous if viscosity else zero3)
     dudt = (

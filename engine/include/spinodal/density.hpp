@@ -24,6 +24,10 @@ struct DensityStats {
 };
 
 // Requires particles in cell order with `grid` built on them and p.h holding a guess.
-DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance);
+// With velocity_gradient, also fills p.div_v and p.curl_v (balsara.hpp) from p.vel_pred
+// at the final h: in the pair-symmetric pass, and again, alone, for the few particles
+// the Newton solve moves.
+DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
+                             bool velocity_gradient = false);
 
 }  // namespace spinodal

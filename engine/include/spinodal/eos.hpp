@@ -6,6 +6,7 @@
 // a = b = 0 gives an ideal gas with P = rho u, i.e. gamma = 2.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 namespace spinodal {
@@ -37,6 +38,17 @@ struct VdwEos {
   // spinodal where c_s^2 < 0. For a = b = 0 it is the ideal-gas sound speed.
   double signal_speed(double rho, double T) const {
     return std::sqrt(2.0 * k_b * T) / (1.0 - b * rho);
+  }
+
+  // Real part of the adiabatic sound speed: 0 inside the adiabatic spinodal.
+  double adiabatic_sound_speed(double rho, double T) const {
+    return std::sqrt(std::max(sound_speed_sq(rho, T), 0.0));
+  }
+
+  // Gadget-2's sound speed, sqrt(gamma P / rho) (hydra.c), for a pressure P that may be
+  // negative in a van der Waals fluid: no sound (0) where P <= 0.
+  static double gadget2_sound_speed(double rho, double P, double gamma) {
+    return std::sqrt(gamma * std::max(P, 0.0) / rho);
   }
 
   // The density at which eq. 12 diverges (1/b); +inf for b = 0.

@@ -11,6 +11,18 @@ enum class ThermostatKind {
   timescale,  // time-scale thermostat, eqs. 14-16
 };
 
+// The sound speed c_i inside the viscosity's signal velocity v_sig = c_i + c_j - 3 w_ij
+// (eq. 11). The paper says only "an estimate of the sound velocity" in "the standard
+// implementation of artificial viscosity in Gadget-2"; the choice sets how hard the
+// viscosity damps the short unstable modes, hence the onset time. The Courant condition
+// always uses the repulsive-part speed (eos.hpp), whatever is chosen here, so a weaker
+// viscosity never makes the step unsafe.
+enum class ViscositySoundSpeed {
+  repulsive,  // sqrt(2 k_b T)/(1 - b rho): the repulsive part of eq. 12 (>= c_s, > 0)
+  adiabatic,  // the adiabatic c_s, its real part: sqrt(max(c_s^2, 0))
+  gadget2,    // Gadget-2's hydra.c: sqrt(gamma P / rho), with P <= 0 giving 0
+};
+
 struct PhysicsSwitches {
   bool momentum = true;    // integrate eq. 6; off = frozen particles (conduction-only scenes)
   bool viscosity = true;   // artificial viscosity, eq. 11
@@ -21,7 +33,12 @@ struct Params {
   VdwEos eos{};
   int n_ngb = 250;          // mass-weighted neighbour number defining h
   double alpha_visc = 1.0;  // artificial viscosity constant alpha (eq. 11)
-  double kappa0 = 0.05;     // kappa = kappa0 rho (eq. 10)
+  ViscositySoundSpeed viscosity_sound_speed = ViscositySoundSpeed::repulsive;
+  double gadget_gamma = 5.0 / 3.0;  // Gadget-2's GAMMA, used by ViscositySoundSpeed::gadget2
+  // Gadget-2's Balsara switch: Pi_ij scaled by (f_i + f_j)/2 with
+  // f = |div v| / (|div v| + |curl v| + 1e-4 c/h), which spares shear flows.
+  bool balsara = false;
+  double kappa0 = 0.05;  // kappa = kappa0 rho (eq. 10)
   ThermostatKind thermostat = ThermostatKind::none;
   double T0 = 0.8;       // heat-bath temperature
   double tau = 1.0;      // thermalization time scale (time-scale kind only)

@@ -38,6 +38,11 @@ struct Particles {
   std::vector<double> u_pred;
   // Derived by the density pass.
   std::vector<double> h, rho, f, P, T, c;
+  // Sound speed of the viscosity (Params::viscosity_sound_speed) and the Balsara factor
+  // (1 when the switch is off; balsara.hpp).
+  std::vector<double> c_visc, balsara;
+  // div v and |curl v| from the density pass, for the Balsara switch only (else empty).
+  std::vector<double> div_v, curl_v;
   // Derived by the force pass.
   Vec3Array acc;
   std::vector<double> dudt, vsig, drho_dt;
