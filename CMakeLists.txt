@@ -31,7 +31,18 @@ add_subdirectory(engine)
 
 if(SPINODAL_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_engine python/src/bindings.cpp)
+  # The engine's identity (source hash, git commit of CMAKE_SOURCE_DIR), regenerated at
+  # every build so that a changed source or commit never goes unrecorded; only a changed
+  # identity recompiles (one small file).
+  set(SPINODAL_IDENTITY_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/engine_identity.cpp)
+  add_custom_target(engine_identity
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${SPINODAL_IDENTITY_CPP}
+            -P ${CMAKE_SOURCE_DIR}/cmake/engine_identity.cmake
+    BYPRODUCTS ${SPINODAL_IDENTITY_CPP}
+    COMMENT "Engine identity"
+    VERBATIM)
+  pybind11_add_module(_engine python/src/bindings.cpp ${SPINODAL_IDENTITY_CPP})
+  add_dependencies(_engine engine_identity)
   target_link_libraries(_engine PRIVATE spinodal_engine)
   install(TARGETS _engine DESTINATION spinodal)
 endif()

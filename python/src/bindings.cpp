@@ -75,6 +75,13 @@ long run_chunked(Body body) {
 
 }  // namespace
 
+// The engine's identity, generated at build time by cmake/engine_identity.cmake.
+namespace spinodal_identity {
+const char* source_hash();
+const char* git_commit();
+const char* source_dir();
+}  // namespace spinodal_identity
+
 PYBIND11_MODULE(_engine, m) {
   m.doc() = "The Spinodal SPH engine (C++), see engine/include/spinodal/*.hpp";
 
@@ -300,6 +307,9 @@ PYBIND11_MODULE(_engine, m) {
     py::dict d;
     d["compiler"] = spinodal::build_compiler();
     d["flags"] = spinodal::build_flags();
+    d["source_hash"] = spinodal_identity::source_hash();
+    d["git_commit"] = spinodal_identity::git_commit();
+    d["source_dir"] = spinodal_identity::source_dir();
 #ifdef _OPENMP
     d["openmp"] = std::to_string(_OPENMP);
     d["max_threads"] = omp_get_max_threads();
