@@ -18,15 +18,19 @@ def _glass(args: argparse.Namespace) -> int:
     from spinodal.glass import make_glass
     from spinodal.io import write_initial_conditions
 
-    result = make_glass(
-        args.n,
-        args.seed,
-        n_ngb=args.n_ngb,
-        rho0=args.rho0,
-        temperature=args.temperature,
-        threads=args.threads,
-        progress=args.verbose,
-    )
+    try:
+        result = make_glass(
+            args.n,
+            args.seed,
+            n_ngb=args.n_ngb,
+            rho0=args.rho0,
+            temperature=args.temperature,
+            threads=args.threads,
+            progress=args.verbose,
+        )
+    except _engine_error() as err:
+        print(f"[glass] failed: {err}", file=sys.stderr)
+        return 3
     write_initial_conditions(args.out, result.ic)
     print(
         f"[glass] {args.out}: N = {args.n}, N_ngb = {args.n_ngb}, seed = {args.seed}, "
@@ -35,6 +39,12 @@ def _glass(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     return 0
+
+
+def _engine_error() -> type[Exception]:
+    from spinodal.engine import NumericalError
+
+    return NumericalError
 
 
 def _run(args: argparse.Namespace) -> int:

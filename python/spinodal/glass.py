@@ -91,8 +91,14 @@ def make_glass(
         raise ValueError(f"n_ngb: must be in [1, n) (got {n_ngb} for n = {n})")
     if not rho0 > 0 or (b > 0 and rho0 >= 1.0 / b):
         raise ValueError(f"rho0: must be in (0, 1/b = {1.0 / b if b > 0 else np.inf}) (got {rho0})")
-    if not temperature > 0:
-        raise ValueError(f"temperature: must be > 0 (got {temperature})")
+    if not (np.isfinite(temperature) and temperature > 0):
+        raise ValueError(f"temperature: must be finite and > 0 (got {temperature})")
+    if not (np.isfinite(box_length) and box_length > 0):
+        raise ValueError(f"box_length: must be finite and > 0 (got {box_length})")
+    if seed < 0:
+        raise ValueError(f"seed: must be >= 0 (got {seed})")
+    if threads < 0:
+        raise ValueError(f"threads: must be >= 0 (0: all cores) (got {threads})")
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     box = np.full(3, float(box_length))

@@ -39,9 +39,13 @@ from __future__ import annotations
 
 import contextlib
 import datetime
+import errno
 import os
+import shutil
 import socket
 import subprocess
+import sys
+import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,6 +55,9 @@ import netCDF4
 import numpy as np
 import xarray as xr
 import yaml
+
+from spinodal import ic_checks
+from spinodal.ic_checks import ICError
 
 __all__ = [
     "ICError",
@@ -116,13 +123,9 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "density_histogram": ("1", "number of particles per density bin"),
 }
 
-_IC_VARIABLES = ("pos", "vel", "mass", "u")
+_IC_VARIABLES = tuple(ic_checks.IC_VARIABLES)
 _OWN_ATTRS = ("box_size", "Conventions", "units_convention")  # set by this module
 _COMPRESSION: dict[str, Any] = {"zlib": True, "complevel": 4, "shuffle": True}
-
-
-class ICError(ValueError):
-    """An initial-condition file was refused; the message names the file and problem."""
 
 
 @dataclass(eq=False)
@@ -132,7 +135,8 @@ class InitialConditions:
     Arrays are float64: ``pos`` and ``vel`` of shape (N, 3), ``mass`` and ``u``
     (specific internal energy) of shape (N,), ``box`` = (Lx, Ly, Lz). ``attrs`` holds
     the file's other global attributes (not ``box_size``, ``Conventions`` and
-    ``units_convention``, which this module writes itself).
+    ``units_convention``, which this module writes itself). ``wrapped`` counts the
+    particles that were outside the box in the file and were wrapped into it on reading.
     """
 
     pos: np.ndarray
@@ -141,6 +145,7 @@ class InitialConditions:
     u: np.ndarray
     box: np.ndarray
     attrs: dict[str, Any] = field(default_factory=dict)
+    wrapped: int = 0
 
     @property
     def n(self) -> int:
@@ -165,6 +170,10 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
     needed), so the final ``os.replace`` is atomic. On success it is fsynced and renamed;
     if the block raises, it is removed and the exception propagates. A run killed
     outright leaves only the hidden ``.partial`` file, never a file at ``path``.
+
+    A failed write (a full disk, a lost mount; the netCDF library reports these as
+    ``RuntimeError: NetCDF: HDF error``) becomes an ``OSError`` naming ``path`` and
+    saying that it is unchanged.
     """
     final = Path(path)
     final.parent.mkdir(parents=True, exist_ok=True)
@@ -176,11 +185,54 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
             raise FileNotFoundError(f"{tmp}: the block wrote nothing to the temporary path")
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
+        _test_pause_before_replace(final)
         os.replace(tmp, final)
+    except (OSError, RuntimeError) as exc:
+        failure = _write_failure(exc, final)
+        tmp.unlink(missing_ok=True)
+        if failure is None:
+            raise
+        raise failure from exc
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
     _fsync_directory(final.parent)
+
+
+_WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS, errno.EFBIG)
+
+
+def _write_failure(exc: BaseException, final: Path) -> OSError | None:
+    """A clear OSError for a failed write of ``final``; None for other errors."""
+    if isinstance(exc, RuntimeError) and not str(exc).startswith("NetCDF:"):
+        return None  # not an I/O failure: let it through as it is
+    if isinstance(exc, OSError) and exc.errno not in _WRITE_ERRNOS:
+        return None  # e.g. a block that wrote nothing: its own message is clearer
+    try:
+        free = shutil.disk_usage(final.parent).free  # before the partial file goes
+    except OSError:
+        free = -1
+    full = getattr(exc, "errno", None) in (errno.ENOSPC, errno.EDQUOT) or 0 <= free < 1 << 20
+    reason = "no space left on the device" if full else str(getattr(exc, "strerror", None) or exc)
+    failure = OSError(
+        f"{final}: writing failed ({reason}; {max(free, 0) / 1e6:.1f} MB free in "
+        f"{final.parent}); {final} is unchanged"
+    )
+    failure.errno = errno.ENOSPC if full else getattr(exc, "errno", None) or errno.EIO
+    return failure
+
+
+#: Test hook (tests/python/test_faults.py): when a file whose name ends with this value
+#: is about to replace an existing one, its writer says so on stderr and sleeps, so that
+#: a test can kill it in the middle of a checkpoint write.
+_PAUSE_ENV = "SPINODAL_TEST_PAUSE_BEFORE_REPLACE"
+
+
+def _test_pause_before_replace(final: Path) -> None:
+    suffix = os.environ.get(_PAUSE_ENV)
+    if suffix and final.name.endswith(suffix) and final.exists():
+        print(f"[test] pausing before replacing {final}", file=sys.stderr, flush=True)
+        time.sleep(60.0)
 
 
 def _fsync_directory(directory: Path) -> None:
@@ -204,84 +256,40 @@ def _fsync_directory(directory: Path) -> None:
 def read_initial_conditions(path: str | os.PathLike[str]) -> InitialConditions:
     """Read and check an initial-condition file; wrap positions into the box.
 
-    Raises :class:`ICError` for a missing or non-netCDF file, a missing variable or
-    ``box_size`` attribute, wrong shapes, non-finite or missing values, non-positive
-    masses or box sizes.
+    Raises :class:`ICError` for a missing, empty, truncated or non-netCDF file, a missing
+    variable or ``box_size`` attribute, wrong dims or shapes, non-finite or missing
+    values, non-positive masses or box sizes, and coincident particles (the checks are in
+    :mod:`spinodal.ic_checks`). Positions outside the box are wrapped into it and counted
+    in ``wrapped``.
     """
     name = str(path)
     if not Path(path).is_file():
         raise ICError(f"{name}: file not found")
+    if Path(path).stat().st_size == 0:
+        raise ICError(f"{name}: empty file (0 bytes), not a netCDF file")
     try:
         ds = netCDF4.Dataset(name, "r")
     except OSError as exc:
         raise ICError(f"{name}: not a readable netCDF file ({exc})") from None
-    with ds:
-        missing = [v for v in _IC_VARIABLES if v not in ds.variables]
-        if missing:
-            raise ICError(f"{name}: missing variable(s) {', '.join(missing)}")
-        if "box_size" not in ds.ncattrs():
-            raise ICError(f"{name}: missing global attribute box_size = (Lx, Ly, Lz)")
-        arrays = {v: _read_float(ds, v, name) for v in _IC_VARIABLES}
-        box = _as_box(ds.getncattr("box_size"), name)
-        attrs = {k: _plain(ds.getncattr(k)) for k in ds.ncattrs() if k not in _OWN_ATTRS}
-    _check_ic_arrays(arrays, name)
+    try:
+        with ds:
+            dims = ic_checks.check_file_variables(ds, name)
+            arrays = {v: _read_float(ds, v) for v in _IC_VARIABLES}
+            box = ic_checks.check_box(ds.getncattr("box_size"), name)
+            attrs = {k: _plain(ds.getncattr(k)) for k in ds.ncattrs() if k not in _OWN_ATTRS}
+    except (OSError, RuntimeError) as exc:
+        # The netCDF library reports a file cut short as an error reading its data.
+        raise ICError(f"{name}: truncated or damaged netCDF file ({exc})") from None
+    ic_checks.check_arrays(arrays, name)
+    ic_checks.check_dims(dims, name)
     ic = InitialConditions(box=box, attrs=attrs, **arrays)
-    ic.pos = _wrap(ic.pos, ic.box)
+    ic.pos, ic.wrapped = ic_checks.wrap_into_box(ic.pos, ic.box, name)
     return ic
 
 
-def _read_float(ds: netCDF4.Dataset, var: str, name: str) -> np.ndarray:
+def _read_float(ds: netCDF4.Dataset, var: str) -> np.ndarray:
     data = ds.variables[var][...]
-    if not np.issubdtype(data.dtype, np.number):
-        raise ICError(f"{name}: variable {var} is not numeric (dtype {data.dtype})")
     return np.ma.filled(np.ma.asarray(data, dtype=np.float64), np.nan)
-
-
-def _as_box(value: Any, name: str) -> np.ndarray:
-    try:
-        box = np.asarray(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ICError(f"{name}: box_size must be 3 numbers (got {value!r})") from None
-    if box.shape != (3,):
-        raise ICError(f"{name}: box_size must be 3 numbers (Lx, Ly, Lz) (got {value!r})")
-    if not (np.all(np.isfinite(box)) and np.all(box > 0)):
-        raise ICError(f"{name}: box_size must be finite and > 0 (got {box.tolist()})")
-    return box
-
-
-def _check_ic_arrays(arrays: Mapping[str, np.ndarray], name: str) -> None:
-    """Shapes, finiteness and positive masses; raises ICError naming ``name``."""
-    mass_shape = np.shape(arrays["mass"])
-    if len(mass_shape) != 1:
-        raise ICError(f"{name}: variable mass has shape {mass_shape}, expected (N,) (dim particle)")
-    n = mass_shape[0]
-    for var, shape in {"pos": (n, 3), "vel": (n, 3), "u": (n,)}.items():
-        got = np.shape(arrays[var])
-        if got != shape:
-            dims = "(particle, xyz = 3)" if len(shape) == 2 else "(particle)"
-            raise ICError(
-                f"{name}: variable {var} has shape {got}, expected {shape} "
-                f"with dims {dims}, N = {n} from mass"
-            )
-    if n == 0:
-        raise ICError(f"{name}: no particles")
-    for var in _IC_VARIABLES:
-        bad = ~np.isfinite(arrays[var])
-        if bad.any():
-            first = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise ICError(
-                f"{name}: variable {var} has {int(bad.sum())} non-finite or missing "
-                f"value(s), the first at index {first}"
-            )
-    if np.any(arrays["mass"] <= 0):
-        i = int(np.argmax(arrays["mass"] <= 0))
-        raise ICError(f"{name}: masses must be > 0 (mass[{i}] = {arrays['mass'][i]!r})")
-
-
-def _wrap(pos: np.ndarray, box: np.ndarray) -> np.ndarray:
-    """Positions mapped periodically into [0, L) in each direction."""
-    wrapped = np.mod(pos, box)
-    return np.where(wrapped >= box, wrapped - box, wrapped)  # mod may round up to L
 
 
 def write_initial_conditions(path: str | os.PathLike[str], ic: InitialConditions) -> None:
@@ -291,8 +299,9 @@ def write_initial_conditions(path: str | os.PathLike[str], ic: InitialConditions
     """
     name = str(path)
     arrays = {v: np.asarray(getattr(ic, v), dtype=np.float64) for v in _IC_VARIABLES}
-    _check_ic_arrays(arrays, name)
-    box = _as_box(ic.box, name)
+    ic_checks.check_arrays(arrays, name)
+    box = ic_checks.check_box(ic.box, name)
+    ic_checks.wrap_into_box(arrays["pos"], box, name)  # refuses coincident particles
     with atomic_output(path) as tmp, netCDF4.Dataset(tmp, "w", format="NETCDF4") as ds:
         ds.createDimension("particle", arrays["mass"].shape[0])
         ds.createDimension("xyz", 3)
@@ -513,8 +522,9 @@ def provenance(
     """Global attributes recording how a run file was made.
 
     Keys: ``spinodal_version``, ``git_commit`` (commit of the source tree, with
-    ``-dirty`` appended when tracked files are modified, or ``"unknown"``),
-    ``engine_<key>`` for each item of ``engine_info`` (compiler, flags, ...),
+    ``-dirty`` appended when tracked files are modified, or ``"unknown"``: the one the
+    engine was built from when ``engine_info`` has it, see :mod:`spinodal.identity`),
+    ``engine_<key>`` for each item of ``engine_info`` (id, source_hash, compiler, ...),
     ``config_yaml``, ``wall_time_s``, ``threads``, ``ranks``, ``hostname`` and
     ``created`` (ISO 8601, UTC).
     """
@@ -522,7 +532,8 @@ def provenance(
 
     info: dict[str, str | float | int] = {
         "spinodal_version": __version__,
-        "git_commit": _git_commit(),
+        # An installed package lies outside the checkout; the engine knows its commit.
+        "git_commit": str(engine_info.get("git_commit") or _git_commit()),
     }
     info.update({f"engine_{k}": str(v) for k, v in engine_info.items()})
     info.update(

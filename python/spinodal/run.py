@@ -27,7 +27,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from spinodal import _engine, analysis, engine
+from spinodal import _engine, analysis, engine, ic_checks
 from spinodal.config import RunConfig, check_against_initial_conditions, load_config
 from spinodal.io import (
     InitialConditions,
@@ -108,11 +108,12 @@ class Run:
         if threads is not None:
             cfg = load_config({**cfg.model_dump(), "threads": threads})
         self.config = cfg
+        self.out = Path(out)
+        self.log = log if log is not None else sys.stderr
         self.ic = ic if isinstance(ic, InitialConditions) else read_initial_conditions(ic)
         check_against_initial_conditions(cfg, self.ic.mean_density)
-        self.out = Path(out)
+        self._check_initial_conditions(ic)
         self.checkpoint = checkpoint_path(self.out)
-        self.log = log if log is not None else sys.stderr
         self.times = output_times(cfg)
         snaps = np.asarray(cfg.output.snapshots, dtype=float)
         self.snapshot_times = snaps
@@ -124,6 +125,25 @@ class Run:
         rho_top = 1.0 / b if b > 0 else 2.0
         self.hist_edges = np.linspace(0.0, rho_top, cfg.output.histogram_bins + 1)
         self._stop_signal: int | None = None
+
+    def _check_initial_conditions(self, source: object) -> None:
+        """The checks that need the configuration (spinodal.ic_checks), said on the log."""
+        name = "initial conditions" if isinstance(source, InitialConditions) else str(source)
+        if self.ic.wrapped:
+            print(
+                f"[run] {name}: {self.ic.wrapped} particle(s) outside the box, wrapped into it",
+                file=self.log,
+                flush=True,
+            )
+        start = ic_checks.check_for_run(self.ic, self.config, name)
+        if start is not self.ic:
+            print(
+                f"[run] {name}: u gives T <= 0 at some particles; unused, since the quench "
+                f"sets T = {self.config.quench.T0:g} at t = 0",
+                file=self.log,
+                flush=True,
+            )
+        self.ic = start
 
     # ----------------------------------------------------------------------------------
     def execute(self) -> Path:

@@ -43,14 +43,20 @@ def _ic(n: int = N, seed: int = 0) -> InitialConditions:
 
 
 def _write_raw(path: Path, variables: dict, box: object = (1.0, 1.0, 1.0)) -> None:
-    """A netCDF file written directly, to build malformed initial conditions."""
+    """A netCDF file written directly, to build malformed initial conditions.
+
+    Axes take the schema's dim names (particle, xyz) where their length allows it.
+    """
     with netCDF4.Dataset(path, "w") as ds:
         for name, value in variables.items():
             arr = np.asarray(value, dtype=np.float64)
             dims = []
             for i, size in enumerate(arr.shape):
-                dim = f"{name}_{i}"
-                ds.createDimension(dim, size)
+                dim = ("particle", "xyz")[i] if i < 2 else f"{name}_{i}"
+                if dim in ds.dimensions and ds.dimensions[dim].size != size:
+                    dim = f"{name}_{i}"
+                if dim not in ds.dimensions:
+                    ds.createDimension(dim, size)
                 dims.append(dim)
             ds.createVariable(name, "f8", dims)[...] = arr
         if box is not None:
@@ -59,7 +65,7 @@ def _write_raw(path: Path, variables: dict, box: object = (1.0, 1.0, 1.0)) -> No
 
 def _good_variables(n: int = 8) -> dict[str, np.ndarray]:
     return {
-        "pos": np.full((n, 3), 0.5),
+        "pos": np.linspace(0.05, 0.95, 3 * n).reshape(n, 3),  # no two at the same place
         "vel": np.zeros((n, 3)),
         "mass": np.full(n, 1.0 / n),
         "u": np.ones(n),
@@ -116,7 +122,7 @@ def test_a_file_written_by_xarray_in_the_schema_is_read(tmp_path: Path) -> None:
     n = 5
     ds = xr.Dataset(
         {
-            "pos": (("particle", "xyz"), np.full((n, 3), 0.1)),
+            "pos": (("particle", "xyz"), np.linspace(0.1, 0.9, 3 * n).reshape(n, 3)),
             "vel": (("particle", "xyz"), np.zeros((n, 3))),
             "mass": ("particle", np.ones(n)),
             "u": ("particle", np.ones(n)),
