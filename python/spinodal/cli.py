@@ -51,7 +51,7 @@ def _run(args: argparse.Namespace) -> int:
     from spinodal.engine import NumericalError
     from spinodal.run import Run, RunInterrupted
 
-    runner = Run(args.config, args.ic, args.out, threads=args.threads)
+    runner = Run(args.config, args.ic, args.out, threads=args.threads, restart=args.restart)
     try:
         runner.execute()
     except RunInterrupted as stop:
@@ -80,9 +80,44 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def version_text() -> str:
+    """The package version and the installed engine's identity (spinodal.identity)."""
+    from spinodal import __version__
+
+    lines = [f"spinodal {__version__}"]
+    try:
+        from spinodal.identity import engine_identity, stale_engine
+
+        info = engine_identity()
+    except ImportError as err:  # the pure-Python parts work without the engine
+        return "\n".join([*lines, f"engine: not available ({err})"])
+    for key in ("id", "source_hash", "git_commit", "compiler", "flags", "source_dir"):
+        lines.append(f"engine {key}: {info.get(key, 'unknown').strip()}")
+    # The usual surprise: a checkout edited or pulled after the last build.
+    source = Path(info.get("source_dir", ""))
+    if (source / "cmake" / "engine_identity.cmake").is_file() and (why := stale_engine(source)):
+        lines.append(f"warning: {why}; run scripts/bootstrap.sh")
+    return "\n".join(lines)
+
+
+class _VersionAction(argparse.Action):
+    """--version: the identity is read only when asked for (it imports the engine)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: object) -> None:
+        print(version_text())
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="spinodal", description="SPH spinodal decomposition (Puetz & Nielaba 2016)"
+    )
+    parser.add_argument(
+        "--version",
+        action=_VersionAction,
+        nargs=0,
+        default=argparse.SUPPRESS,
+        help="print the package version and the engine's identity",
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -102,6 +137,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--ic", type=Path, required=True, help="initial-condition file (.nc)")
     r.add_argument("--out", type=Path, required=True, help="run file to write (.nc)")
     r.add_argument("--threads", type=int, default=None, help="override the config's threads")
+    r.add_argument(
+        "--restart",
+        action="store_true",
+        help="start afresh, ignoring a checkpoint (one of another config, IC or engine is "
+        "refused otherwise)",
+    )
     r.set_defaults(func=_run)
 
     b = sub.add_parser("bench", help="cost per particle-step of the engine (one JSON line)")

@@ -42,7 +42,7 @@ def _reduce(args: argparse.Namespace) -> int:
     from spinodal.study import reduce_runs
 
     try:
-        ds = reduce_runs(args.runs, args.out)
+        ds = reduce_runs(args.runs, args.out, allow_mixed_engines=args.allow_mixed_engines)
     except (ValueError, FileNotFoundError, OSError) as exc:
         print(f"spinodal reduce: {exc}", file=sys.stderr)
         return 2
@@ -94,6 +94,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("runs", nargs="+", type=Path, metavar="RUN.nc", help="run files")
     p.add_argument("--out", required=True, type=Path, metavar="STUDY.nc", help="output file")
+    p.add_argument(
+        "--allow-mixed-engines",
+        action="store_true",
+        help="reduce runs made by different engines (engine_id) into one study",
+    )
     p.set_defaults(func=_reduce)
 
     p = subparsers.add_parser(

@@ -16,6 +16,7 @@ not depend on where the run was stopped.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import os
 import signal
@@ -26,8 +27,9 @@ from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
+import yaml
 
-from spinodal import _engine, analysis, engine, ic_checks
+from spinodal import _engine, analysis, engine, ic_checks, identity
 from spinodal.config import RunConfig, check_against_initial_conditions, load_config
 from spinodal.io import (
     InitialConditions,
@@ -80,6 +82,16 @@ def _fingerprint(ic: InitialConditions) -> str:
     return h.hexdigest()
 
 
+def _changed_keys(old: Any, new: Any, prefix: str = "") -> list[str]:
+    """Dotted keys whose values differ between two parsed configurations."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        keys = sorted(set(old) | set(new), key=str)
+        return [
+            k for key in keys for k in _changed_keys(old.get(key), new.get(key), f"{prefix}{key}.")
+        ]
+    return [] if old == new else [prefix.rstrip(".")]
+
+
 def _tau_label(config: RunConfig) -> float:
     kind = config.thermostat.kind
     if kind == "scaling":
@@ -103,6 +115,7 @@ class Run:
         out: str | os.PathLike[str],
         threads: int | None = None,
         log: TextIO | None = None,
+        restart: bool = False,
     ) -> None:
         cfg = config if isinstance(config, RunConfig) else load_config(config)
         if threads is not None:
@@ -125,6 +138,8 @@ class Run:
         rho_top = 1.0 / b if b > 0 else 2.0
         self.hist_edges = np.linspace(0.0, rho_top, cfg.output.histogram_bins + 1)
         self._stop_signal: int | None = None
+        # Start afresh even when a checkpoint exists (it is overwritten by the new run's).
+        self.restart = restart
 
     def _check_initial_conditions(self, source: object) -> None:
         """The checks that need the configuration (spinodal.ic_checks), said on the log."""
@@ -150,7 +165,7 @@ class Run:
         """Run (or resume) to t_max and write the run file; returns its path."""
         params = engine.make_params(self.config)
         sim = engine.make_simulation(self.ic, params)
-        state = self._load_checkpoint()
+        state = None if self.restart else self._load_checkpoint()
         if state is None:
             if self.config.quench is not None:
                 sim.set_temperature(self.config.quench.T0)
@@ -270,6 +285,7 @@ class Run:
         arrays["wall"] = wall
         arrays["config_yaml"] = self.config.to_yaml()
         arrays["ic_fingerprint"] = _fingerprint(self.ic)
+        arrays["engine_identity"] = json.dumps(identity.engine_identity(), sort_keys=True)
         with atomic_output(self.checkpoint) as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, **arrays)
@@ -278,12 +294,10 @@ class Run:
         if not self.checkpoint.exists():
             return None
         with np.load(self.checkpoint, allow_pickle=False) as z:
-            if str(z["config_yaml"]) != self.config.to_yaml() or str(
-                z["ic_fingerprint"]
-            ) != _fingerprint(self.ic):
+            if differs := self._checkpoint_differences(z):
                 raise ValueError(
-                    f"{self.checkpoint}: checkpoint of a different configuration or initial "
-                    "condition; delete it to start afresh"
+                    f"{self.checkpoint}: not resuming a checkpoint of a different "
+                    f"{'; '.join(differs)}; give --restart to start afresh"
                 )
             eng = {k[7:]: z[k] for k in z.files if k.startswith("engine/")}
             diags = {k[5:]: list(z[k]) for k in z.files if k.startswith("diag/")}
@@ -298,6 +312,20 @@ class Run:
                 "wall": float(z["wall"]),
             }
 
+    def _checkpoint_differences(self, z: Any) -> list[str]:
+        """What differs between a checkpoint and this run: config, IC or engine."""
+        out = []
+        if (old := str(z["config_yaml"])) != self.config.to_yaml():
+            keys = _changed_keys(yaml.safe_load(old), yaml.safe_load(self.config.to_yaml()))
+            out.append(f"configuration ({', '.join(keys) or 'text'})")
+        if str(z["ic_fingerprint"]) != _fingerprint(self.ic):
+            out.append("initial condition (fingerprint)")
+        # A checkpoint without an identity comes from an engine before identities.
+        recorded = json.loads(str(z["engine_identity"])) if "engine_identity" in z else {}
+        if engine_changes := identity.differences(recorded, identity.engine_identity()):
+            out.append(f"engine ({'; '.join(engine_changes)})")
+        return out
+
     def _write_run_file(self, sim: _engine.Simulation, wall: float) -> None:
         cfg = self.config
         diagnostics = {k: np.asarray(v) for k, v in self.diags.items()}
@@ -309,7 +337,7 @@ class Run:
             snapshots["mass"] = np.asarray(self.ic.mass, dtype=np.float64)
         attrs = provenance(
             cfg.to_yaml(),
-            {k: str(v) for k, v in _engine.build_info().items()},
+            identity.engine_identity(),
             wall,
             threads=self.config.threads or int(_engine.build_info()["max_threads"]),
         )
@@ -349,6 +377,8 @@ def run(
     ic: InitialConditions | str | os.PathLike[str],
     out: str | os.PathLike[str],
     threads: int | None = None,
+    restart: bool = False,
 ) -> Path:
-    """Run one scene to t_max and write its run file (resuming a checkpoint if any)."""
-    return Run(config, ic, out, threads=threads).execute()
+    """Run one scene to t_max and write its run file (resuming a checkpoint if any, unless
+    ``restart``)."""
+    return Run(config, ic, out, threads=threads, restart=restart).execute()

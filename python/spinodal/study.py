@@ -68,6 +68,17 @@ _PER_RUN_ATTRS = {
     "thermostat_kind",
     "seed",
 }
+#: Run-file attributes naming the engine that made a run (spinodal.identity); the study
+#: keeps each as a global attribute, listing the distinct values when runs differ.
+_ENGINE_ATTRS = (
+    "engine_id",
+    "engine_source_hash",
+    "engine_git_commit",
+    "engine_compiler",
+    "engine_flags",
+    "git_commit",
+    "spinodal_version",
+)
 #: Run-file variables that are particle data, not diagnostics.
 _SNAPSHOT_DIMS = {"snapshot", "particle"}
 #: Relative tolerance of a run's output time against the common grid.
@@ -384,6 +395,10 @@ def _build(runs: list[_Run]) -> tuple[xr.Dataset, dict[str, dict[str, Any]]]:
             continue
         if all(key in r.ds.attrs and _same(r.ds.attrs[key], value) for r in runs[1:]):
             common[key] = value
+    for key in _ENGINE_ATTRS:
+        values = sorted({str(r.ds.attrs[key]) for r in runs if key in r.ds.attrs})
+        if key not in common and values:
+            common[key] = ", ".join(values)
     from spinodal import __version__
 
     attrs = {
@@ -406,21 +421,42 @@ def _build(runs: list[_Run]) -> tuple[xr.Dataset, dict[str, dict[str, Any]]]:
     return ds, encoding
 
 
+def _check_engines(runs: list[_Run]) -> None:
+    """Refuse runs made by different engines (``engine_id``; none recorded: "unknown")."""
+    groups: dict[str, list[Path]] = {}
+    for r in runs:
+        groups.setdefault(str(r.ds.attrs.get("engine_id", "unknown")), []).append(r.path)
+    if len(groups) > 1:
+        listing = "; ".join(
+            f"{eid}: {len(paths)} run(s), e.g. {paths[0]}" for eid, paths in sorted(groups.items())
+        )
+        raise ValueError(
+            f"runs of different engines cannot be reduced into one study (engine_id {listing}); "
+            "rerun them with one engine, or give --allow-mixed-engines"
+        )
+
+
 def reduce_runs(
-    run_paths: Iterable[str | os.PathLike[str]], out_path: str | os.PathLike[str]
+    run_paths: Iterable[str | os.PathLike[str]],
+    out_path: str | os.PathLike[str],
+    allow_mixed_engines: bool = False,
 ) -> xr.Dataset:
     """Reduce run files into the study dataset at ``out_path`` (written atomically).
 
     Raises ValueError, before writing anything, if no run is given, a file lacks the
     attributes that place it on the grid (``T0``, ``thermostat_kind``, ``tau``), two
     files are the same grid point, the runs differ in resolution (``n_particles``,
-    ``n_ngb``, ``dt_max``), output interval or histogram bins, or an output time is off
-    the common grid. Returns the dataset as written.
+    ``n_ngb``, ``dt_max``), output interval or histogram bins, an output time is off
+    the common grid, or, unless ``allow_mixed_engines``, the runs were made by different
+    engines (attribute ``engine_id``, see :mod:`spinodal.identity`). Returns the dataset
+    as written.
     """
     paths = [Path(p) for p in run_paths]
     if not paths:
         raise ValueError("reduce: no run files given")
     runs = [_open(p) for p in paths]
+    if not allow_mixed_engines:
+        _check_engines(runs)
     ds, encoding = _build(runs)
     with atomic_output(out_path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)

@@ -15,10 +15,12 @@ import json
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import netCDF4
 import numpy as np
 import pandas as pd
 import pytest
@@ -26,6 +28,7 @@ import xarray as xr
 import yaml
 
 import spinodal
+from spinodal import identity
 from spinodal.cli import main as cli_main
 from spinodal.config import load_config
 from spinodal.figures import FIGURES, make_figure, save_figure
@@ -222,6 +225,38 @@ def test_reduce_refuses_inconsistent_runs(tmp_path: Path) -> None:
     assert not (tmp_path / "study.nc").exists()
 
 
+def _set_engine(path: Path, engine_id: str, commit: str = "abc123") -> None:
+    with netCDF4.Dataset(path, "a") as nc:
+        nc.setncattr("engine_id", engine_id)
+        nc.setncattr("engine_git_commit", commit)
+
+
+def test_reduce_refuses_mixed_engines(tmp_path: Path) -> None:
+    """Runs of different engines (engine_id) go into one study only when allowed."""
+    paths = _synthetic_study(tmp_path)
+    for p in paths:
+        _set_engine(p, "aaaa", commit="c1")
+    _set_engine(paths[-1], "aaaa", commit="c2")  # another commit of the same engine: fine
+    ds = reduce_runs(paths, tmp_path / "study.nc")
+    assert ds.attrs["engine_id"] == "aaaa" and ds.attrs["engine_git_commit"] == "c1, c2"
+    _set_engine(paths[0], "bbbb")
+    study = tmp_path / "mixed.nc"
+    with pytest.raises(ValueError, match="runs of different engines") as err:
+        reduce_runs(paths, study)
+    assert "aaaa: 7 run(s)" in str(err.value) and f"bbbb: 1 run(s), e.g. {paths[0]}" in str(
+        err.value
+    )
+    args = ["reduce", *map(str, paths), "--out", str(study)]
+    assert cli_main(args) == 2 and not study.exists()
+    assert cli_main([*args, "--allow-mixed-engines"]) == 0
+    assert open_study(study).attrs["engine_id"] == "aaaa, bbbb"
+    # A run without an identity (made before identities) is another engine.
+    with netCDF4.Dataset(paths[0], "a") as nc:
+        nc.delncattr("engine_id")
+    with pytest.raises(ValueError, match="unknown: 1 run"):
+        reduce_runs(paths, study)
+
+
 # --------------------------------------------------------------------------------------
 # Tables and figures
 
@@ -304,13 +339,15 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _snakemake(workdir: Path, configfile: Path, *args: str, timeout: float = 600):
+def _snakemake(
+    workdir: Path, configfile: Path, *args: str, timeout: float = 600, snakefile: Path = SNAKEFILE
+):
     cmd = [
         sys.executable,
         "-m",
         "snakemake",
         "--snakefile",
-        str(SNAKEFILE),
+        str(snakefile),
         "--directory",
         str(workdir),
         "--configfile",
@@ -549,3 +586,47 @@ def test_tiny_study_add_tau(tiny_study: Path, tmp_path: Path) -> None:
     path = tmp_path / "more.yaml"
     path.write_text(yaml.safe_dump(config))
     assert _job_counts(tiny_study, path) == _expected(runs=2, glasses=0)  # 2 T0 x 1 tau
+
+
+# --------------------------------------------------------------------------------------
+# The engine's identity in the workflow
+
+ONE_RUN = "results/runs/N~500/ngb~40/dt~0.005/seed~1/T0~0.6/thermostat~scaling/tau~0/run.nc"
+
+
+def test_other_engine_reruns_the_simulation(tmp_path: Path) -> None:
+    """A run recorded with another engine id (Snakemake's params) is scheduled again."""
+    engine = identity.engine_identity()["id"]
+    proc = _snakemake(tmp_path, CONFIGS / "test.yaml", "--cores", "2", ONE_RUN)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert xr.load_dataset(tmp_path / ONE_RUN).attrs["engine_id"] == engine
+    assert _job_counts(tmp_path, CONFIGS / "test.yaml", ONE_RUN) == {}
+    edited = []
+    for path in (tmp_path / ".snakemake" / "metadata").rglob("*"):
+        record = json.loads(path.read_text()) if path.is_file() else {}
+        if record.get("rule") in ("run", "glass"):
+            assert any(engine in p for p in record["params"]), record["params"]
+            if record["rule"] == "run":
+                record["params"] = [p.replace(engine, "0" * 16) for p in record["params"]]
+                path.write_text(json.dumps(record))
+                edited.append(path)
+    assert len(edited) == 1
+    assert _job_counts(tmp_path, CONFIGS / "test.yaml", ONE_RUN) == {"run": 1, "total": 1}
+
+
+def test_stale_engine_is_refused(tmp_path: Path) -> None:
+    """A workflow whose checkout's engine sources differ from the installed engine stops."""
+    checkout = tmp_path / "checkout"
+    shutil.copytree(REPO / "workflow", checkout / "workflow")
+    for rel in identity.source_files(REPO):
+        (checkout / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(REPO / rel, checkout / rel)
+    source = checkout / "engine" / "src" / "forces.cpp"
+    source.write_text(source.read_text() + "\n// edited after the build\n")
+    workdir = tmp_path / "work"
+    workdir.mkdir()
+    snakefile = checkout / "workflow" / "Snakefile"
+    proc = _snakemake(workdir, CONFIGS / "test.yaml", "--dry-run", snakefile=snakefile)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode != 0, text
+    assert "built from other sources" in text and "scripts/bootstrap.sh" in text

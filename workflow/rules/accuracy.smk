@@ -34,6 +34,8 @@ rule work_precision:
         },
     log:
         f"results/logs/accuracy/budget~{ACCURACY['budget']}/work_precision.log",
+    params:
+        engine=ENGINE_ID,
     threads: ACCURACY["jobs"]
     resources:
         runtime=ACCURACY_RUNTIME,
@@ -58,6 +60,8 @@ rule stability_map:
         ),
     log:
         f"results/logs/stability/budget~{ACCURACY['stability_budget']}/stability_map.log",
+    params:
+        engine=ENGINE_ID,
     threads: ACCURACY["jobs"]
     resources:
         runtime=ACCURACY_RUNTIME,

@@ -1,9 +1,14 @@
 # Shared definitions: the grid of runs from the config, paths, run configurations.
 import copy
+import json
 import math
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import yaml
+from snakemake.exceptions import WorkflowError
 
 FIGURES = [f"fig{i}" for i in range(1, 10)]
 TABLES = ["table1", "table2"]
@@ -15,6 +20,28 @@ GRID = config["grid"]
 # Package modules each analysis step runs: an edit reruns that step (and what follows),
 # never a simulation (runs and glasses do not list them).
 _SRC = Path(workflow.basedir).parent / "python" / "spinodal"
+
+
+def installed_engine(checkout):
+    """The identity of the engine the jobs run (``python -m spinodal.identity``, with the
+    jobs' python); refuses, naming the cause, when it was built from other sources than
+    those of ``checkout`` (a .venv not rebuilt after a pull or an edit)."""
+    python = shutil.which("python") or sys.executable
+    cmd = [python, "-m", "spinodal.identity", "--source", str(checkout)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise WorkflowError(
+            f"{proc.stderr.strip() or proc.stdout.strip()}\n"
+            "The workflow does not run a stale engine: rebuild it with scripts/bootstrap.sh "
+            "(./scripts/run_study.sh does that first)."
+        )
+    return json.loads(proc.stdout)
+
+
+# Every simulation (glass, run, accuracy sweeps) has the engine's id as a param: a job
+# made by another engine is rerun (Snakemake's params trigger), never kept.
+ENGINE = installed_engine(Path(workflow.basedir).parent)
+ENGINE_ID = ENGINE["id"]
 
 
 def package_code(*modules):

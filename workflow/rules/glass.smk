@@ -10,6 +10,8 @@ rule glass:
         N=r"\d+",
         ngb=r"\d+",
         seed=r"\d+",
+    params:
+        engine=ENGINE_ID,
     threads: config["threads"]["glass"]
     conda:
         "../envs/spinodal.yaml"

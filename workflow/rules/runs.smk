@@ -33,6 +33,8 @@ rule run:
         ngb=r"\d+",
         seed=r"\d+",
         thermostat="timescale|scaling|none",
+    params:
+        engine=ENGINE_ID,
     threads: config["threads"]["run"]
     conda:
         "../envs/spinodal.yaml"
