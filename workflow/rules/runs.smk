@@ -1,5 +1,5 @@
 # One simulation per point of the grid: its run configuration (generated from the study
-# config, so the run depends on it) and the run itself.
+# config, so the run depends on it) and the run itself (rerun by another engine: ENGINE_ID).
 
 
 rule run_config:
