@@ -14,6 +14,10 @@ fi
 # shellcheck disable=SC1091
 source .venv/bin/activate
 mkdir -p build
+# One set-up at a time (flock where available): two builds in one build directory break
+# each other.
+exec 9>build/bootstrap.lock
+flock 9 2>/dev/null || true
 quiet_pip() {
   # pip's output goes to build/pip.log; it is shown only when pip fails.
   if ! python -m pip "$@" >build/pip.log 2>&1; then
@@ -37,4 +41,5 @@ fi
 if ! python -m spinodal.identity --source "$ROOT" >/dev/null; then
   echo "[bootstrap] warning: the sources changed during the build; run it again" >&2
 fi
+exec 9>&-
 echo "[bootstrap] engine: $(python -m spinodal.identity)" >&2
