@@ -17,7 +17,9 @@ from pathlib import Path
 def _glass(args: argparse.Namespace) -> int:
     from spinodal.glass import make_glass
     from spinodal.io import write_initial_conditions
+    from spinodal.outputs import check_writable
 
+    check_writable(args.out)  # before the relaxation, not after it
     try:
         result = make_glass(
             args.n,

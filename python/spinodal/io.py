@@ -44,8 +44,6 @@ import os
 import shutil
 import socket
 import subprocess
-import sys
-import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -185,7 +183,6 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
             raise FileNotFoundError(f"{tmp}: the block wrote nothing to the temporary path")
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
-        _test_pause_before_replace(final)
         os.replace(tmp, final)
     except (OSError, RuntimeError) as exc:
         failure = _write_failure(exc, final)
@@ -220,19 +217,6 @@ def _write_failure(exc: BaseException, final: Path) -> OSError | None:
     )
     failure.errno = errno.ENOSPC if full else getattr(exc, "errno", None) or errno.EIO
     return failure
-
-
-#: Test hook (tests/python/test_faults.py): when a file whose name ends with this value
-#: is about to replace an existing one, its writer says so on stderr and sleeps, so that
-#: a test can kill it in the middle of a checkpoint write.
-_PAUSE_ENV = "SPINODAL_TEST_PAUSE_BEFORE_REPLACE"
-
-
-def _test_pause_before_replace(final: Path) -> None:
-    suffix = os.environ.get(_PAUSE_ENV)
-    if suffix and final.name.endswith(suffix) and final.exists():
-        print(f"[test] pausing before replacing {final}", file=sys.stderr, flush=True)
-        time.sleep(60.0)
 
 
 def _fsync_directory(directory: Path) -> None:

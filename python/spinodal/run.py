@@ -15,6 +15,7 @@ not depend on where the run was stopped.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -29,7 +30,7 @@ from typing import Any, TextIO
 import numpy as np
 import yaml
 
-from spinodal import _engine, analysis, engine, ic_checks, identity
+from spinodal import _engine, analysis, engine, ic_checks, identity, outputs
 from spinodal.config import RunConfig, check_against_initial_conditions, load_config
 from spinodal.io import (
     InitialConditions,
@@ -122,6 +123,7 @@ class Run:
             cfg = load_config({**cfg.model_dump(), "threads": threads})
         self.config = cfg
         self.out = Path(out)
+        outputs.check_writable(self.out)
         self.log = log if log is not None else sys.stderr
         self.ic = ic if isinstance(ic, InitialConditions) else read_initial_conditions(ic)
         check_against_initial_conditions(cfg, self.ic.mean_density)
@@ -162,7 +164,16 @@ class Run:
 
     # ----------------------------------------------------------------------------------
     def execute(self) -> Path:
-        """Run (or resume) to t_max and write the run file; returns its path."""
+        """Run (or resume) to t_max and write the run file; returns its path.
+
+        Holds the lock of the output for the whole run (spinodal.outputs): a second
+        process given the same output refuses to start.
+        """
+        with outputs.exclusive_output(self.out):
+            outputs.remove_stale_partials(self.out)
+            return self._execute()
+
+    def _execute(self) -> Path:
         params = engine.make_params(self.config)
         sim = engine.make_simulation(self.ic, params)
         state = None if self.restart else self._load_checkpoint()
@@ -209,7 +220,15 @@ class Run:
                         last_ckpt = now
                 self._record(sim, stop, wall_before + time.perf_counter() - start)
             wall = wall_before + time.perf_counter() - start
-            self._write_run_file(sim, wall)
+            try:
+                self._write_run_file(sim, wall)
+            except OSError:
+                # E.g. a full disk: keep the finished state if it fits, so that the rerun
+                # after space returns only writes the run file; else the last checkpoint
+                # stays as it was (atomic_output).
+                with contextlib.suppress(OSError):
+                    self._write_checkpoint(sim, len(self.stops), wall)
+                raise
         finally:
             self._restore_signal_handlers(old_handlers)
         self.checkpoint.unlink(missing_ok=True)
