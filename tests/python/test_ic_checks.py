@@ -252,7 +252,9 @@ def test_empty_truncated_and_foreign_files_are_refused(
 def test_a_text_file_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     ic = tmp_path / "notes.nc"
     ic.write_text("pos vel mass u\n" * 100)
-    assert "not a readable netCDF file" in _refused(capsys, _config(tmp_path), ic, tmp_path / "r.nc")
+    assert "not a readable netCDF file" in _refused(
+        capsys, _config(tmp_path), ic, tmp_path / "r.nc"
+    )
 
 
 def test_the_good_file_runs(
@@ -286,7 +288,9 @@ def test_writing_coincident_particles_is_refused(glass: InitialConditions, tmp_p
     pos = glass.pos.copy()
     pos[1] = pos[0]
     with pytest.raises(ICError, match="particles 0 and 1 are at exactly the same position"):
-        write_initial_conditions(tmp_path / "ic.nc", InitialConditions(**{**vars(glass), "pos": pos}))
+        write_initial_conditions(
+            tmp_path / "ic.nc", InitialConditions(**{**vars(glass), "pos": pos})
+        )
     assert not (tmp_path / "ic.nc").exists()
 
 
