@@ -39,6 +39,7 @@ from spinodal.io import (
     read_initial_conditions,
     write_run_file,
 )
+from spinodal.noise import apply_noise
 
 #: Seconds of wall time between progress lines on stderr.
 PROGRESS_INTERVAL_S = 5.0
@@ -175,7 +176,10 @@ class Run:
 
     def _execute(self) -> Path:
         params = engine.make_params(self.config)
-        sim = engine.make_simulation(self.ic, params)
+        # The initial noise (noise.py) is part of the initial state: a resumed run takes
+        # its particles from the checkpoint, and only the record is made again.
+        ic, self.noise_record = apply_noise(self.ic, self.config)
+        sim = engine.make_simulation(ic, params)
         state = None if self.restart else self._load_checkpoint()
         if state is None:
             if self.config.quench is not None:
@@ -361,6 +365,10 @@ class Run:
             threads=self.config.threads or int(_engine.build_info()["max_threads"]),
         )
         T0 = cfg.quench.T0 if cfg.quench is not None else cfg.thermostat.T0
+        if self.noise_record is not None:
+            attrs["noise_jitter"] = self.noise_record.jitter
+            attrs["initial_sigma_rho"] = self.noise_record.sigma_rho
+            attrs["ic_sigma_rho"] = self.noise_record.sigma_rho_before
         attrs.update(
             {
                 "title": "Spinodal SPH run (Puetz & Nielaba 2016)",

@@ -73,6 +73,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from spinodal.stability_plot import plot_stability_map
+
 __all__ = [
     "BUDGETS",
     "STATUSES",
@@ -109,6 +111,16 @@ class Cell:
     t_max: float
     limit_factor: float = 1.0
     seed: int = 1
+    kappa0: float = 0.05
+    alpha: float = 1.0
+    ideal_gas: bool = False  # a = b = 0 (P = rho u, gamma = 2)
+    sound_speed: str = "repulsive"  # sph.viscosity_sound_speed
+    balsara: bool = False
+
+    @property
+    def model(self) -> str:
+        """The viscosity options (sph.viscosity_sound_speed, sph.balsara) as a label."""
+        return self.sound_speed + ("+balsara" if self.balsara else "")
 
     @property
     def coupling(self) -> str:
@@ -124,7 +136,10 @@ class Cell:
 
 
 def in_study_range(cell: Cell) -> bool:
-    """Whether a cell lies inside the parameters the study uses (where failure is a bug)."""
+    """Whether a cell lies inside the parameters the study uses (where failure is a bug).
+
+    Every viscosity option (sound speed, Balsara switch) is inside: a user may pick any.
+    """
     coupling_ok = cell.thermostat in ("ST", "PT") or (
         cell.tau is not None and 1e-4 * (1 - 1e-9) <= cell.tau <= 10.0 * (1 + 1e-9)
     )
@@ -135,6 +150,9 @@ def in_study_range(cell: Cell) -> bool:
         and cell.limit_factor <= 1.0
         and 64 <= cell.n_ngb <= 250
         and cell.jitter == 0.0
+        and cell.kappa0 == 0.05
+        and cell.alpha == 1.0
+        and not cell.ideal_gas
     )
 
 
@@ -144,6 +162,12 @@ def _params(cell: Cell) -> Any:
     p = _engine.Params()
     p.n_ngb = cell.n_ngb
     p.T0 = cell.T0
+    p.kappa0 = cell.kappa0
+    p.alpha_visc = cell.alpha
+    if cell.ideal_gas:
+        p.a, p.b = 0.0, 0.0
+    p.viscosity_sound_speed = getattr(_engine.ViscositySoundSpeed, cell.sound_speed)
+    p.balsara = cell.balsara
     p.dt_max = cell.dt_max
     p.threads = 1
     kinds = {
@@ -351,21 +375,28 @@ def run_cells(
 
 @dataclass(frozen=True)
 class StabilityBudget:
-    """The cells of one budget: the three panels, their N and t_max.
+    """The cells of one budget: the panels, their N and t_max.
 
-    ``step_settings`` lists (Δt_max, limit factor, N_ngb values) of the time-step panel.
-    t_max is long enough that the PT quench at T0 = 0.8 separates at that N (the onset
-    comes later at smaller N: about t = 2.9 at N = 512, 2.1 at 1024, 0.95 at 4096, all
-    at N_ngb = 64).
+    ``step_settings`` lists (Δt_max, limit factor, N_ngb values) of the time-step panel,
+    run for each of ``step_models``; ``models`` are the viscosity options (sound speed,
+    Balsara switch) of the thermostat panel, one sub-panel each. t_max is long enough
+    that the PT quench at T0 = 0.8 separates at that N (the onset comes later at
+    smaller N: about t = 2.9 at N = 512, 2.1 at 1024, 0.95 at 4096, all at N_ngb = 64).
     """
 
     name: str
     T0: tuple[float, ...]
     couplings: tuple[tuple[str, float | None], ...]
+    models: tuple[tuple[str, bool], ...]
     step_settings: tuple[tuple[float, float, tuple[int, ...]], ...]
+    step_models: tuple[tuple[str, bool], ...]
     jitters: tuple[float, ...]
     noise_T0: tuple[float, ...]
-    n_small: int  # N of the thermostat and noise panels
+    kappa0s: tuple[float, ...]  # transport panel: κ0 x α, PT at T0 = 0.8
+    alphas: tuple[float, ...]
+    ideal_T0: tuple[float, ...]  # ideal-gas panel (a = b = 0): T0 x coupling x sound speed
+    ideal_couplings: tuple[tuple[str, float | None], ...]
+    n_small: int  # N of the thermostat, noise, transport and ideal-gas panels
     t_small: float  # their t_max
     n_step: int  # N of the time-step panel
     t_step: float  # its t_max
@@ -376,6 +407,7 @@ class StabilityBudget:
 _LIM = 1.0  # dt_max that leaves the step to the engine's limits
 _NGB_SMALL = (32, 64, 250, 400)
 _NGB_FULL = (32, 64, 100, 250, 400)
+_MODELS_ALL = tuple((c, b) for c in ("repulsive", "adiabatic", "gadget2") for b in (False, True))
 
 BUDGETS: dict[str, StabilityBudget] = {
     "small": StabilityBudget(
@@ -389,6 +421,7 @@ BUDGETS: dict[str, StabilityBudget] = {
             ("timescale", 1e2),
             ("PT", None),
         ),
+        models=(("repulsive", False), ("gadget2", True)),
         step_settings=(
             (1e-3, 1.0, (64, 250)),
             (5e-3, 1.0, _NGB_SMALL),
@@ -396,8 +429,13 @@ BUDGETS: dict[str, StabilityBudget] = {
             (_LIM, 3.0, _NGB_SMALL),
             (_LIM, 10.0, _NGB_SMALL),
         ),
+        step_models=(("repulsive", False),),
         jitters=(0.1, 0.3, 0.5),
         noise_T0=(0.6, 0.8),
+        kappa0s=(0.0, 0.5),
+        alphas=(0.0, 3.0),
+        ideal_T0=(0.8,),
+        ideal_couplings=(("ST", None), ("PT", None)),
         n_small=512,
         t_small=3.5,
         n_step=1024,
@@ -418,6 +456,7 @@ BUDGETS: dict[str, StabilityBudget] = {
             ("timescale", 1e2),
             ("PT", None),
         ),
+        models=_MODELS_ALL,
         step_settings=tuple(
             (dt, f, _NGB_FULL)
             for dt, f in (
@@ -432,38 +471,70 @@ BUDGETS: dict[str, StabilityBudget] = {
                 (_LIM, 10.0),
             )
         ),
+        step_models=(("repulsive", False), ("gadget2", True)),
         jitters=(0.05, 0.1, 0.2, 0.3, 0.5, 1.0),
         noise_T0=(0.3, 0.6, 0.8, 1.0, 1.2),
-        n_small=1024,
-        t_small=3.0,
-        n_step=2048,
-        t_step=2.5,
+        kappa0s=(0.0, 0.005, 0.05, 0.15, 0.5),
+        alphas=(0.0, 0.5, 1.0, 2.0, 3.0),
+        ideal_T0=(0.3, 0.8, 1.2),
+        ideal_couplings=(("ST", None), ("timescale", 1e-2), ("PT", None)),
+        n_small=512,
+        t_small=3.5,
+        n_step=1024,
+        t_step=3.0,
         soft_wall_s=150.0,
         hard_wall_s=210.0,
     ),
 }
 
 
+def _model_label(model: tuple[str, bool]) -> str:
+    return model[0] + ("+balsara" if model[1] else "")
+
+
 def make_cells(budget: StabilityBudget) -> list[tuple[str, Cell]]:
-    """(panel, cell) pairs of a budget; a cell may appear in several panels."""
+    """(panel, cell) pairs of a budget; a cell may appear in several panels.
+
+    Panels: ``thermostat <model>`` (T0 x coupling), ``timestep <model>`` (step setting
+    x N_ngb, PT at T0 = 0.8), ``noise`` (jitter x T0), ``transport`` (κ0 x α) and
+    ``ideal gas`` (a = b = 0: T0 x coupling, for each viscosity sound speed).
+    """
     base = Cell(
         T0=0.8, thermostat="PT", tau=None, dt_max=1e-3, n_ngb=64, jitter=0.0,
         n=budget.n_small, t_max=budget.t_small,
     )  # fmt: skip
     out: list[tuple[str, Cell]] = []
-    for T0 in budget.T0:
-        for kind, tau in budget.couplings:
-            out.append(("thermostat", replace(base, T0=T0, thermostat=kind, tau=tau)))
-    for dt, factor, ngbs in budget.step_settings:
-        for ngb in ngbs:
-            cell = replace(
-                base, dt_max=dt, limit_factor=factor, n_ngb=ngb, n=budget.n_step,
-                t_max=budget.t_step,
-            )  # fmt: skip
-            out.append(("timestep", cell))
+    for model in budget.models:
+        panel = f"thermostat {_model_label(model)}"
+        for T0 in budget.T0:
+            for kind, tau in budget.couplings:
+                cell = replace(
+                    base, T0=T0, thermostat=kind, tau=tau, sound_speed=model[0], balsara=model[1]
+                )
+                out.append((panel, cell))
+    for model in budget.step_models:
+        for dt, factor, ngbs in budget.step_settings:
+            for ngb in ngbs:
+                cell = replace(
+                    base, dt_max=dt, limit_factor=factor, n_ngb=ngb, n=budget.n_step,
+                    t_max=budget.t_step, sound_speed=model[0], balsara=model[1],
+                )  # fmt: skip
+                out.append((f"timestep {_model_label(model)}", cell))
     for T0 in budget.noise_T0:
         for jitter in (0.0, *budget.jitters):
             out.append(("noise", replace(base, T0=T0, jitter=jitter)))
+    for kappa0 in budget.kappa0s:
+        for alpha in budget.alphas:
+            # The engine's limits set the step (the conduction limit shrinks with κ0).
+            cell = replace(base, kappa0=kappa0, alpha=alpha, dt_max=_LIM)
+            out.append(("transport", cell))
+    for sound_speed in ("repulsive", "adiabatic", "gadget2"):
+        for T0 in budget.ideal_T0:
+            for kind, tau in budget.ideal_couplings:
+                cell = replace(
+                    base, T0=T0, thermostat=kind, tau=tau, ideal_gas=True, sound_speed=sound_speed
+                )
+                out.append((f"ideal gas {sound_speed}", cell))
     return out
 
 
@@ -501,102 +572,6 @@ def stability_map(
         rows.append(row)
     log(f"[stability] {len(cells)} cells in {time.perf_counter() - start:.0f} s")
     return pd.DataFrame(rows)
-
-
-_STATUS_COLOUR = {
-    "stable": "#7fc97f",
-    "numerical_error": "#f0027f",
-    "value_error": "#fdc086",
-    "timeout": "#beaed4",
-    "nonfinite": "#000000",
-    "crashed": "#666666",
-    "error": "#386cb0",
-}
-_QUANTITY_TEXT = {"acceleration": "acc", "du/dt": "du/dt", "rho": "ρ", "u": "u", "T": "T"}
-
-
-def _cell_text(r: pd.Series) -> str:
-    status = r["status"]
-    if status == "stable":
-        return ""
-    if status == "numerical_error":
-        return f"{_QUANTITY_TEXT.get(r['quantity'], r['quantity'])}\nt={r['fail_time']:.2g}"
-    if status == "value_error":
-        what = "h>L" if "exceeds the box" in str(r["message"]) else "VE"
-        t = r["fail_time"]
-        return what if not np.isfinite(t) else f"{what}\nt={t:.2g}"
-    if status == "timeout":
-        t = r["t_reached"]
-        return "TO" if not np.isfinite(t) else f"TO\nt={t:.2g}"
-    return status
-
-
-def _panel(ax: Any, df: pd.DataFrame, x: str, y: str, xlabel: str, ylabel: str) -> None:
-    from matplotlib.patches import Rectangle
-
-    def levels(col: str) -> list[Any]:  # numbers sorted, labels in the budget's order
-        values = list(dict.fromkeys(df[col]))
-        numeric = all(isinstance(v, (int, float, np.number)) for v in values)
-        return sorted(values) if numeric else values
-
-    xs, ys = levels(x), levels(y)
-    for _, r in df.iterrows():
-        i, j = xs.index(r[x]), ys.index(r[y])
-        colour = _STATUS_COLOUR.get(r["status"], "#386cb0")
-        ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor=colour, edgecolor="w", lw=0.5))
-        if r["in_study_range"]:
-            ax.add_patch(
-                Rectangle((i - 0.45, j - 0.45), 0.9, 0.9, fill=False, edgecolor="k", lw=0.8)
-            )
-        text = _cell_text(r)
-        if text:
-            ax.text(i, j, text, ha="center", va="center", fontsize=4)
-    ax.set_xlim(-0.5, len(xs) - 0.5)
-    ax.set_ylim(-0.5, len(ys) - 0.5)
-    ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs])
-    ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, float) else str(v) for v in ys])
-    ax.tick_params(which="minor", length=0)
-    ax.tick_params(axis="x", labelrotation=45)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-
-
-def plot_stability_map(df: pd.DataFrame, out_pdf: str | os.PathLike[str]) -> tuple[Path, Path]:
-    """The three panels as coloured cell maps (PDF at ``out_pdf`` and PNG beside it).
-
-    Colour: the status; text: the failing quantity and time (NumericalError), ``h>L``
-    or ``VE`` (ValueError), ``TO`` (timeout); black frames mark the study's range.
-    """
-    import matplotlib as mpl
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Patch
-
-    from spinodal.figures import PAGE, PAPER_STYLE, save_figure
-
-    panels = [
-        ("thermostat", "coupling", "T0", "coupling (ST, τ, PT)", "T0"),
-        ("timestep", "step", "n_ngb", "Δt_max or lim×f (f × all step limits)", "N_ngb"),
-        ("noise", "jitter", "T0", "glass jitter σ / spacing", "T0"),
-    ]
-    present = [p for p in panels if (df["panel"] == p[0]).any()]
-    with mpl.rc_context(PAPER_STYLE):
-        fig = Figure(figsize=(PAGE, 2.9))
-        axes = fig.subplots(1, max(1, len(present)), squeeze=False)[0]
-        for ax, (name, x, y, xlabel, ylabel) in zip(axes, present, strict=False):
-            sub = df[df["panel"] == name]
-            _panel(ax, sub, x, y, xlabel, ylabel)
-            first = sub.iloc[0]
-            what = {
-                "thermostat": f"Δt_max = {first['dt_max']:g}, N_ngb = {first['n_ngb']}",
-                "timestep": f"T0 = {first['T0']:g}, {first['coupling']}",
-                "noise": f"{first['coupling']}, Δt_max = {first['dt_max']:g}",
-            }[name]
-            ax.set_title(f"N = {first['n']}, t_max = {first['t_max']:g}, {what}", fontsize=6)
-        handles = [Patch(color=c, label=s) for s, c in _STATUS_COLOUR.items()]
-        handles.append(Patch(facecolor="w", edgecolor="k", label="study range"))
-        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=5)
-        fig.tight_layout(rect=(0, 0.07, 1, 1))
-    return save_figure(fig, out_pdf)
 
 
 def study_range_failures(df: pd.DataFrame) -> pd.DataFrame:

@@ -23,6 +23,7 @@ namespace py = pybind11;
 using spinodal::Params;
 using spinodal::Simulation;
 using spinodal::ThermostatKind;
+using spinodal::ViscositySoundSpeed;
 
 namespace {
 
@@ -109,6 +110,11 @@ PYBIND11_MODULE(_engine, m) {
       .value("scaling", ThermostatKind::scaling)
       .value("timescale", ThermostatKind::timescale);
 
+  py::enum_<ViscositySoundSpeed>(m, "ViscositySoundSpeed")
+      .value("repulsive", ViscositySoundSpeed::repulsive)
+      .value("adiabatic", ViscositySoundSpeed::adiabatic)
+      .value("gadget2", ViscositySoundSpeed::gadget2);
+
   py::class_<Params>(m, "Params", "Physics and numerics parameters (defaults: the paper's)")
       .def(py::init<>())
       .def_property(
@@ -120,6 +126,9 @@ PYBIND11_MODULE(_engine, m) {
           [](Params& p, double v) { p.eos.k_b = v; })
       .def_readwrite("n_ngb", &Params::n_ngb)
       .def_readwrite("alpha_visc", &Params::alpha_visc)
+      .def_readwrite("viscosity_sound_speed", &Params::viscosity_sound_speed)
+      .def_readwrite("gadget_gamma", &Params::gadget_gamma)
+      .def_readwrite("balsara", &Params::balsara)
       .def_readwrite("kappa0", &Params::kappa0)
       .def_readwrite("thermostat", &Params::thermostat)
       .def_readwrite("T0", &Params::T0)
@@ -292,6 +301,10 @@ PYBIND11_MODULE(_engine, m) {
       {"P", &spinodal::Particles::P},
       {"T", &spinodal::Particles::T},
       {"c", &spinodal::Particles::c},
+      {"c_visc", &spinodal::Particles::c_visc},
+      {"balsara", &spinodal::Particles::balsara},
+      {"div_v", &spinodal::Particles::div_v},    // empty unless the Balsara switch is on
+      {"curl_v", &spinodal::Particles::curl_v},  // (|curl v|)
       {"dudt", &spinodal::Particles::dudt},
       {"vsig", &spinodal::Particles::vsig},
       {"drho_dt", &spinodal::Particles::drho_dt},

@@ -11,6 +11,10 @@ definitions:
     exclusiveMinimum: 0
 
 properties:
+  paper_check:
+    description: the config file of the targets paper_check and model_study
+    type: string
+
   resolution:
     description: the resolution of every run of the study
     type: object

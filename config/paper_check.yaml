@@ -1,0 +1,45 @@
+# The paper check and the study of the model choices, at the paper's own resolution
+# (issue 9; DESIGN.md sec. 5). Not part of the default study:
+#
+#   snakemake --cores 2 paper_check    # runs `default` below -> docs/paper_check/
+#   snakemake --cores 2 model_study    # every variant, at T0 = 0.8 -> docs/paper_check/
+#
+# Read by workflow/rules/paper_check.smk (another file: --config paper_check=FILE).
+# Paths: results/paper_check/variant~V/seed~S/T0~X/thermostat~K/tau~Y/run.nc; the glass
+# is the study's rule (results/glass/N~100000/ngb~250/seed~S/glass.nc), made once.
+
+n_particles: 100000        # the paper's N
+n_ngb: 250                 # the paper's N_ngb
+kappa0: 0.05               # the paper's conduction
+
+# Run settings of every paper-check run (docs/config.md); the variants change these.
+run:
+  time: {dt_max: 5.0e-3}   # dt_max does not move the study's observables (docs/accuracy)
+  output: {interval: 0.05, snapshots: []}
+  threads: 2               # one run at a time on 2 cores
+
+# The paper check proper: the runs of Tables I and II at T0 = 0.8 and 0.6.
+check:
+  variant: default
+  seeds: [1]
+  scenes:
+    - {T0: 0.8, couplings: [ST, 1.0e-4, 1.0, 10.0, PT], t_max: 4.0}
+    - {T0: 0.6, couplings: [ST, PT], t_max: 2.5}
+
+# The controlled study: one model choice varied at a time (sph and noise keys of
+# docs/config.md), each run for these scenes and seeds.
+model_study:
+  seeds: [1]
+  scenes:
+    - {T0: 0.8, couplings: [ST], t_max: 1.0}
+
+variants:
+  # The engine's defaults (the present reading): repulsive-part sound speed, no Balsara
+  # switch, the glass's own noise (sigma_rho = 2.1e-4 at N = 1e5 for seed 1).
+  default: {}
+  gadget2: {sph: {viscosity_sound_speed: gadget2}}
+  gadget2_balsara: {sph: {viscosity_sound_speed: gadget2, balsara: true}}
+  gadget2_noise: {sph: {viscosity_sound_speed: gadget2}, noise: {sigma_rho: 3.5e-4}}
+  gadget2_balsara_noise:
+    sph: {viscosity_sound_speed: gadget2, balsara: true}
+    noise: {sigma_rho: 3.5e-4}

@@ -1,0 +1,246 @@
+"""The paper check: our runs at the paper's own resolution beside the paper's numbers.
+
+Reads a study dataset (``spinodal reduce`` of the paper-check runs, N = 10⁵,
+N_ngb = 250) and gives, for every run, the numbers the paper's time axis rests on:
+
+- the onset: the first output time with liquid (ρ > ρ_c) and the time μ_l reaches 0.1
+  (linear interpolation between outputs);
+- Table I's β, fitted on the paper's own interval with the paper's own form for that
+  (T0, τ) where the paper has a row, and with ST compared with the paper's τ = 10⁻⁴ row
+  (the paper's fastest coupling; ST is its τ → 0 limit);
+- Table II's reflection points t1, t2 of ρ_l (:func:`spinodal.fits.reflection_points`)
+  beside the paper's.
+
+``python -m spinodal.paper_check --study STUDY.nc --out PAPER_CHECK.md`` writes the
+table as Markdown and CSV (beside it); the workflow target ``paper_check`` does this
+and draws the Fig. 3, 6 and 7 analogues (workflow/rules/paper_check.smk).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from spinodal.fits import PAPER_TABLE_I, PAPER_TABLE_II, fit_growth, reflection_points
+from spinodal.io import atomic_output
+from spinodal.study import iter_runs, log10_tau_label, open_study
+
+#: μ_l that marks the onset of demixing in the table (besides the first liquid).
+ONSET_MU_L = 0.1
+#: The paper's onset at T0 = 0.8: Table I's interval for τ = 10⁻⁴ starts at 0.35, so
+#: its liquid domains exist by then (the paper's Fig. 1 shows them at 0.4).
+PAPER_ONSET = {0.6: 0.15, 0.7: 0.20, 0.8: 0.35, 0.9: 0.90}
+
+
+def first_time(t: np.ndarray, values: np.ndarray, level: float) -> float:
+    """The first time ``values`` reaches ``level`` (interpolated), NaN if never."""
+    v = np.where(np.isfinite(values), values, -np.inf)
+    above = np.nonzero(v >= level)[0]
+    if above.size == 0:
+        return math.nan
+    k = int(above[0])
+    if k == 0 or not np.isfinite(values[k - 1]):
+        return float(t[k])
+    v0, v1 = values[k - 1], values[k]
+    return float(t[k - 1] + (level - v0) / (v1 - v0) * (t[k] - t[k - 1]))
+
+
+def first_liquid(t: np.ndarray, mu_l: np.ndarray) -> float:
+    """The first output time with any liquid mass (μ_l > 0), NaN if none."""
+    idx = np.nonzero(np.nan_to_num(mu_l) > 0.0)[0]
+    return float(t[idx[0]]) if idx.size else math.nan
+
+
+def _paper_row(paper: pd.DataFrame, T0: float, tau: float) -> pd.Series | None:
+    same_tau = np.isinf(paper["tau"]) if math.isinf(tau) else np.isclose(paper["tau"], tau)
+    match = paper[np.isclose(paper["T0"], T0) & same_tau]
+    return None if match.empty else match.iloc[0]
+
+
+def _table_i_row(T0: float, tau: float) -> pd.Series | None:
+    # ST is the τ -> 0 limit; the paper's fastest coupling is τ = 10⁻⁴.
+    return _paper_row(PAPER_TABLE_I, T0, 1e-4 if tau == 0.0 else tau)
+
+
+def check_run(point: dict[str, Any], run: xr.Dataset) -> dict[str, Any]:
+    """The paper-check numbers of one run, with the paper's beside them."""
+    t = np.asarray(run["t"].values, dtype=float)
+    mu_l = np.asarray(run["mu_l"].values, dtype=float)
+    xi_l = np.asarray(run["xi_l"].values, dtype=float)
+    rho_l = np.asarray(run["rho_l"].values, dtype=float)
+    finite = np.isfinite(mu_l)
+    T0, tau = float(point["T0"]), float(point["tau"])
+    row: dict[str, Any] = {
+        "T0": T0,
+        "tau": tau,
+        "coupling": point["thermostat"] if point["thermostat"] != "timescale" else "",
+        "log10_tau": log10_tau_label(tau),
+        "t_end": float(t[finite][-1]) if finite.any() else math.nan,
+        "first_liquid": first_liquid(t, mu_l),
+        "t_mu_l_0.1": first_time(t, mu_l, ONSET_MU_L),
+        "paper_onset": PAPER_ONSET.get(round(T0, 6), math.nan),
+    }
+    if "seed" in point:
+        row["seed"] = point["seed"]
+    paper_i = _table_i_row(T0, tau)
+    row.update(beta_form="", beta=math.nan, beta_err=math.nan, paper_beta=math.nan)
+    row.update(paper_beta_err=math.nan, fit_interval="")
+    if paper_i is not None:
+        row.update(
+            beta_form=paper_i["form"],
+            paper_beta=float(paper_i["beta"]),
+            paper_beta_err=float(paper_i["beta_err"]),
+            fit_interval=f"{paper_i['t_start']:g}-{paper_i['t_end']:g}",
+        )
+        try:
+            fit = fit_growth(t, xi_l, paper_i["form"], paper_i["t_start"], paper_i["t_end"])
+            row.update(beta=fit.beta, beta_err=fit.beta_err)
+        except (ValueError, RuntimeError):
+            pass  # no liquid, hence no xi_l, on the paper's interval
+    points = reflection_points(t, rho_l)
+    row["t1"], row["t2"] = points if points is not None else (math.nan, math.nan)
+    paper_ii = _paper_row(PAPER_TABLE_II, T0, tau)
+    row["paper_t1"] = float(paper_ii["t1"]) if paper_ii is not None else math.nan
+    row["paper_t2"] = float(paper_ii["t2"]) if paper_ii is not None else math.nan
+    return row
+
+
+def paper_check_table(ds: xr.Dataset) -> pd.DataFrame:
+    """One row per run of the study: onset, β and t1/t2, ours beside the paper's."""
+    return pd.DataFrame([check_run(point, run) for point, run in iter_runs(ds)])
+
+
+def _num(value: float, fmt: str = "{:.2f}") -> str:
+    return "–" if not np.isfinite(value) else fmt.format(value)
+
+
+def _beta(value: float, err: float) -> str:
+    if not np.isfinite(value):
+        return "–"
+    return f"{value:.2f} ± {err:.2f}" if np.isfinite(err) else f"{value:.2f}"
+
+
+def table_markdown(df: pd.DataFrame, ds: xr.Dataset) -> str:
+    """The table as Markdown, with the resolution and model options it was made with."""
+    lines = [
+        "| T0 | coupling | first liquid | μ_l = 0.1 at | paper: onset ≤ | β (form, interval)"
+        " | paper β | t1 | t2 | paper t1 | paper t2 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for _, r in df.iterrows():
+        coupling = r["coupling"] or f"τ = {r['tau']:g}"
+        form = f" ({r['beta_form']}, {r['fit_interval']})" if r["beta_form"] else ""
+        lines.append(
+            f"| {r['T0']:g} | {coupling} | {_num(r['first_liquid'])} | "
+            f"{_num(r['t_mu_l_0.1'])} | {_num(r['paper_onset'])} | "
+            f"{_beta(r['beta'], r['beta_err'])}{form} | "
+            f"{_beta(r['paper_beta'], r['paper_beta_err'])} | {_num(r['t1'])} | "
+            f"{_num(r['t2'])} | {_num(r['paper_t1'])} | {_num(r['paper_t2'])} |"
+        )
+    attrs = ds.attrs
+    head = (
+        f"N = {attrs.get('n_particles', '?')}, N_ngb = {attrs.get('n_ngb', '?')}, "
+        f"Δt_max = {attrs.get('dt_max', '?')}; runs end at t = "
+        + ", ".join(sorted({_num(v) for v in df["t_end"]}))
+        + ". β is fitted on the paper's interval with the paper's form (ST against the "
+        "paper's τ = 10⁻⁴ row); t1, t2 are the maximum and the following minimum of ρ_l "
+        "(– where the run shows none before its end)."
+    )
+    return head + "\n\n" + "\n".join(lines) + "\n"
+
+
+def _settings_text(settings: dict[str, Any]) -> str:
+    """A variant's run settings as one line: ``sph.balsara = True, noise.sigma_rho = ...``."""
+    items = []
+    for section, values in (settings or {}).items():
+        for key, value in (values or {}).items():
+            items.append(f"{section}.{key} = {value}")
+    return ", ".join(items) or "the engine's defaults"
+
+
+def model_study_markdown(tables: dict[str, pd.DataFrame], variants: dict[str, Any]) -> str:
+    """One row per variant, scene and seed of the controlled study, the paper's beside."""
+    lines = [
+        "| variant | settings | T0 | coupling | seed | first liquid | μ_l = 0.1 at |"
+        " β (paper's form and interval) | t1 | t2 |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    paper_rows = []
+    for name, df in tables.items():
+        for _, r in df.iterrows():
+            coupling = (
+                r["coupling"]
+                if isinstance(r["coupling"], str) and r["coupling"]
+                else (f"τ = {r['tau']:g}")
+            )
+            seed = r["seed"] if "seed" in r and pd.notna(r.get("seed")) else "1"
+            lines.append(
+                f"| {name} | {_settings_text(variants.get(name, {}))} | {r['T0']:g} | "
+                f"{coupling} | {seed} | {_num(r['first_liquid'])} | {_num(r['t_mu_l_0.1'])} | "
+                f"{_beta(r['beta'], r['beta_err'])} | {_num(r['t1'])} | {_num(r['t2'])} |"
+            )
+            key = (r["T0"], coupling)
+            if key not in [k for k, _ in paper_rows]:
+                paper_rows.append((key, r))
+    for (T0, coupling), r in paper_rows:
+        lines.append(
+            f"| **paper** | | {T0:g} | {coupling} | | | ≤ {_num(r['paper_onset'])} | "
+            f"{_beta(r['paper_beta'], r['paper_beta_err'])} | {_num(r['paper_t1'])} | "
+            f"{_num(r['paper_t2'])} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m spinodal.paper_check", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument("--study", type=Path, help="reduced paper-check runs")
+    parser.add_argument("--out", required=True, type=Path, help="Markdown table (CSV beside)")
+    parser.add_argument(
+        "--combine",
+        nargs="+",
+        metavar="NAME=CSV",
+        help="instead of --study: the tables of the controlled study's variants",
+    )
+    parser.add_argument(
+        "--variants-config", type=Path, help="config/paper_check.yaml (with --combine)"
+    )
+    args = parser.parse_args(argv)
+    if args.combine:
+        import yaml
+
+        tables = {}
+        for item in args.combine:
+            name, _, path = item.partition("=")
+            tables[name] = pd.read_csv(path)
+        variants: dict[str, Any] = {}
+        if args.variants_config is not None:
+            text = args.variants_config.read_text(encoding="utf-8")
+            variants = yaml.safe_load(text).get("variants", {})
+        with atomic_output(args.out) as tmp:
+            Path(tmp).write_text(model_study_markdown(tables, variants), encoding="utf-8")
+        return 0
+    if args.study is None:
+        parser.error("--study or --combine is required")
+    ds = open_study(args.study)
+    df = paper_check_table(ds)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_output(args.out.with_suffix(".csv")) as tmp:
+        df.to_csv(tmp, index=False)
+    with atomic_output(args.out) as tmp:
+        Path(tmp).write_text(table_markdown(df, ds), encoding="utf-8")
+    print(table_markdown(df, ds), file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
