@@ -630,3 +630,92 @@ def test_stale_engine_is_refused(tmp_path: Path) -> None:
     text = proc.stdout + proc.stderr
     assert proc.returncode != 0, text
     assert "built from other sources" in text and "scripts/bootstrap.sh" in text
+
+
+# --------------------------------------------------------------------------------------
+# The paper check and the controlled study (rules/paper_check.smk)
+
+
+def _paper_check_runs(block: dict) -> int:
+    return len(block["seeds"]) * sum(len(s["couplings"]) for s in block["scenes"])
+
+
+def test_dry_run_paper_check(tmp_path: Path) -> None:
+    """`paper_check`: one glass at N = 1e5, N_ngb = 250, the runs of config/paper_check.yaml,
+    their table and Figs. 3, 6, 7; `model_study`: every variant; neither is in `all`."""
+    pc = yaml.safe_load((CONFIGS / "paper_check.yaml").read_text())
+    assert (pc["n_particles"], pc["n_ngb"]) == (100000, 250)
+    runs = _paper_check_runs(pc["check"])
+    assert runs == 7  # T0 = 0.8: ST, 1e-4, 1, 10, PT; T0 = 0.6: ST, PT
+    counts = _job_counts(tmp_path, CONFIGS / "config.yaml", "paper_check")
+    assert counts == {
+        "glass": 1, "paper_check_run_config": runs, "paper_check_run": runs,
+        "paper_check_reduce": 1, "paper_check_figure": 3, "paper_check_table": 1,
+        "paper_check": 1, "total": 2 * runs + 7,
+    }  # fmt: skip
+    variants = len(pc["variants"])
+    runs = variants * _paper_check_runs(pc["model_study"])
+    counts = _job_counts(tmp_path, CONFIGS / "config.yaml", "model_study")
+    assert counts["paper_check_run"] == runs and counts["paper_check_reduce"] == variants
+    assert counts["model_study"] == 1 and counts["glass"] == 1
+    in_all = _job_counts(tmp_path, CONFIGS / "config.yaml", "all")
+    assert not {"paper_check", "model_study", "paper_check_run"} & set(in_all)
+    # The generated run configurations: the paper's resolution, the scene's t_max and
+    # the variant's settings on top of the common ones.
+    base = "results/paper_check/check/variant~default/seed~1"
+    target = f"{base}/T0~0.8/thermostat~none/tau~inf/config.yaml"
+    proc = _snakemake(tmp_path, CONFIGS / "config.yaml", "--cores", "1", target)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    cfg = load_config(tmp_path / target)
+    assert cfg.sph.n_ngb == 250 and cfg.time.t_max == 4.0 and cfg.thermostat.kind == "none"
+    assert cfg.conduction.kappa0 == 0.05 and cfg.quench is not None and cfg.quench.T0 == 0.8
+    variant = pc["variants"][pc["check"]["variant"]]
+    for section, values in variant.items():
+        for key, value in values.items():
+            assert getattr(getattr(cfg, section), key) == value
+
+
+def test_tiny_paper_check_end_to_end(tmp_path: Path) -> None:
+    """The paper-check pipeline on a tiny config: runs, reduction, table beside the
+    paper's numbers, figures, and the model-study table of two variants."""
+    tiny = {
+        "n_particles": 500,
+        "n_ngb": 40,
+        "kappa0": 0.05,
+        "run": {"time": {"dt_max": 5e-3}, "output": {"interval": 0.05}, "threads": 1},
+        "check": {
+            "variant": "default",
+            "seeds": [1],
+            "scenes": [{"T0": 0.6, "couplings": ["ST", "PT"], "t_max": 1.5}],
+        },
+        "model_study": {"seeds": [1], "scenes": [{"T0": 0.6, "couplings": ["ST"], "t_max": 1.0}]},
+        "variants": {
+            "default": {},
+            # (Gadget-2's sound speed stops this coarse quench with T < 0: docs/accuracy.)
+            "adiabatic": {"sph": {"viscosity_sound_speed": "adiabatic"}},
+        },
+    }
+    path = tmp_path / "tiny_paper_check.yaml"
+    path.write_text(yaml.safe_dump(tiny))
+    proc = _snakemake(
+        tmp_path, CONFIGS / "test.yaml", "--cores", "2", "paper_check", "model_study",
+        "--config", f"paper_check={path}", timeout=900,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-5000:] + proc.stderr[-5000:]
+    table = pd.read_csv(tmp_path / "docs/paper_check/paper_check.csv")
+    assert len(table) == 2 and set(table["coupling"]) == {"ST", "PT"}
+    # Both quenches at T0 = 0.6 demix before t = 1.5 at this resolution.
+    assert table["first_liquid"].notna().all() and (table["first_liquid"] < 1.5).all()
+    assert (table["t_mu_l_0.1"] >= table["first_liquid"]).all()
+    # The paper's numbers beside ours: Table I's row for tau = 1e-4 (ST), Table II's PT.
+    st = table[table["coupling"] == "ST"].iloc[0]
+    pt = table[table["coupling"] == "PT"].iloc[0]
+    assert st["paper_beta"] == 6.88 and st["fit_interval"] == "0.15-0.3"
+    assert (pt["paper_t1"], pt["paper_t2"]) == (0.5, 2.35)
+    md = (tmp_path / "docs/paper_check/paper_check.md").read_text()
+    assert "N = 500, N_ngb = 40" in md and "| 0.6 | ST |" in md
+    for fig in ("fig3", "fig6", "fig7"):
+        assert (tmp_path / f"docs/paper_check/{fig}.png").stat().st_size > 1000
+    study = (tmp_path / "docs/paper_check/model_study.md").read_text()
+    assert "| adiabatic | sph.viscosity_sound_speed = adiabatic" in study
+    assert "| default | the engine's defaults |" in study and "**paper**" in study
