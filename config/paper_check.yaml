@@ -18,9 +18,10 @@ run:
   output: {interval: 0.05, snapshots: []}
   threads: 2               # one run at a time on 2 cores
 
-# The paper check proper: the runs of Tables I and II at T0 = 0.8 and 0.6.
+# The paper check proper: the runs of Tables I and II at T0 = 0.8 and 0.6, with the
+# chosen model options and the paper's noise level (variant below).
 check:
-  variant: default
+  variant: paper
   seeds: [1]
   scenes:
     - {T0: 0.8, couplings: [ST, 1.0e-4, 1.0, 10.0, PT], t_max: 4.0}
@@ -33,13 +34,19 @@ model_study:
   scenes:
     - {T0: 0.8, couplings: [ST], t_max: 1.0}
 
+# Each variant states every choice it makes, so that its meaning does not change with
+# the defaults (docs/paper_check/model_study.md has the results).
 variants:
-  # The engine's defaults (the present reading): repulsive-part sound speed, no Balsara
-  # switch, the glass's own noise (sigma_rho = 2.1e-4 at N = 1e5 for seed 1).
-  default: {}
-  gadget2: {sph: {viscosity_sound_speed: gadget2}}
+  # The reading before issue 9: the repulsive-part sound speed, no switch, the glass's
+  # own noise (sigma_rho = 2.1e-4 at N = 1e5 for seed 1).
+  repulsive: {sph: {viscosity_sound_speed: repulsive, balsara: false}}
+  gadget2: {sph: {viscosity_sound_speed: gadget2, balsara: false}}
+  # The engine's defaults: Gadget-2's standard viscosity (sqrt(gamma P/rho), Balsara).
   gadget2_balsara: {sph: {viscosity_sound_speed: gadget2, balsara: true}}
-  gadget2_noise: {sph: {viscosity_sound_speed: gadget2}, noise: {sigma_rho: 3.5e-4}}
-  gadget2_balsara_noise:
+  gadget2_noise:
+    sph: {viscosity_sound_speed: gadget2, balsara: false}
+    noise: {sigma_rho: 3.5e-4}
+  # The paper check: the defaults and the paper's glass scatter, 3.5e-4 at N = 1e5.
+  paper:
     sph: {viscosity_sound_speed: gadget2, balsara: true}
     noise: {sigma_rho: 3.5e-4}

@@ -8,11 +8,13 @@ namespace spinodal {
 
 TimeStepLimits next_time_step(const Particles& p, const Params& params) {
   constexpr double inf = std::numeric_limits<double>::infinity();
-  double courant = inf, accel = inf, cond = inf;
+  double courant = inf, accel = inf, cond = inf, thermal = inf;
   const bool momentum = params.physics.momentum;
   const bool conduction = params.physics.conduction && params.kappa0 > 0.0;
   // (min is exact, so the reduction gives the same bits with any thread count.)
-#pragma omp parallel for schedule(static) reduction(min : courant, accel, cond)
+  const double a = params.eos.a, k_b = params.eos.k_b;
+  const double thermal_factor = params.temperature_factor;
+#pragma omp parallel for schedule(static) reduction(min : courant, accel, cond, thermal)
   for (std::size_t i = 0; i < p.n; ++i) {
     const double h = p.h[i];
     if (momentum) {
@@ -24,9 +26,18 @@ TimeStepLimits next_time_step(const Particles& p, const Params& params) {
     // Explicit diffusion: the thermal diffusivity is kappa / (rho c_v) = kappa0 / k_b.
     if (conduction)
       cond = std::min(cond, params.conduction_factor * h * h * params.eos.k_b / params.kappa0);
+    // T = (u + a rho)/k_b (eq. 13) changes at (du/dt + a drho/dt)/k_b: a step may take at
+    // most this fraction of T. Near the van der Waals liquid a rho is several times k_b T,
+    // so a small relative error in u or rho is a large one in T; a weak viscosity
+    // (Gadget-2's sound speed, which vanishes where P <= 0) lets it overshoot T = 0
+    // within one step of the other limits (docs/accuracy, stability map).
+    if (thermal_factor > 0.0) {
+      const double dT_dt = (p.dudt[i] + (momentum ? a * p.drho_dt[i] : 0.0)) / k_b;
+      if (dT_dt != 0.0) thermal = std::min(thermal, thermal_factor * p.T[i] / std::abs(dT_dt));
+    }
   }
-  const double dt = std::min({params.dt_max, courant, accel, cond});
-  return {dt, courant, accel, cond};
+  const double dt = std::min({params.dt_max, courant, accel, cond, thermal});
+  return {dt, courant, accel, cond, thermal};
 }
 
 }  // namespace spinodal

@@ -113,7 +113,7 @@ class SphConfig(_Section):
         1.0, "artificial viscosity strength α (Gadget-2 form, eq. 11)", ge=0
     )
     viscosity_sound_speed: Literal["repulsive", "adiabatic", "gadget2"] = Field(
-        "repulsive",
+        "gadget2",
         description=(
             "sound speed c_i in the viscosity's v_sig = c_i + c_j − 3w (eq. 11): "
             "'repulsive': √(2k_bT)/(1 − bρ), the repulsive part of eq. 12; "
@@ -126,7 +126,7 @@ class SphConfig(_Section):
         5.0 / 3.0, "Gadget-2's adiabatic index γ in its sound speed √(γP/ρ)", gt=0
     )
     balsara: bool = Field(
-        False,
+        True,
         description=(
             "Gadget-2's Balsara switch: the viscosity scaled by (f_i + f_j)/2, "
             "f = |∇·v| / (|∇·v| + |∇×v| + 10⁻⁴ c/h)"
@@ -186,6 +186,13 @@ class TimeConfig(_Section):
     dt_max: float = _number(5e-4, "largest allowed time step Δt_max", gt=0)
     t_max: float = _number(_T_MAX, "end time of the run", ge=0)
     courant: float = _number(0.3, "Courant factor C in Δt ≤ C h / v_sig", gt=0, le=1)
+    temperature_factor: float = _number(
+        0.3,
+        "largest fraction of T_i a step may change it, Δt ≤ f T_i / |dT_i/dt|; 0 switches "
+        "this limit off",
+        ge=0,
+        le=1,
+    )
 
 
 class PhysicsConfig(_Section):

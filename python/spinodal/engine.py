@@ -46,6 +46,7 @@ def make_params(config: RunConfig) -> _engine.Params:
         p.tau = config.thermostat.tau
     p.dt_max = config.time.dt_max
     p.courant = config.time.courant
+    p.temperature_factor = config.time.temperature_factor
     p.momentum = config.physics.momentum
     p.viscosity = config.physics.viscosity
     p.conduction = config.physics.conduction

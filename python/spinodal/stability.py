@@ -94,7 +94,12 @@ STATUSES = (
 #: Arrays checked for finiteness at the end of a cell.
 _FINITE_ARRAYS = ("pos", "vel", "u", "rho", "h", "f", "P", "T", "c", "acc", "dudt", "vsig")
 #: Default factors of the engine's step limits (Courant, acceleration, conduction).
-_LIMITS = {"courant": 0.3, "acceleration_factor": 0.3, "conduction_factor": 0.015}
+_LIMITS = {
+    "courant": 0.3,
+    "acceleration_factor": 0.3,
+    "conduction_factor": 0.015,
+    "temperature_factor": 0.3,
+}
 
 
 @dataclass(frozen=True)
@@ -114,8 +119,8 @@ class Cell:
     kappa0: float = 0.05
     alpha: float = 1.0
     ideal_gas: bool = False  # a = b = 0 (P = rho u, gamma = 2)
-    sound_speed: str = "repulsive"  # sph.viscosity_sound_speed
-    balsara: bool = False
+    sound_speed: str = "gadget2"  # sph.viscosity_sound_speed (the default)
+    balsara: bool = True
 
     @property
     def model(self) -> str:
@@ -421,7 +426,7 @@ BUDGETS: dict[str, StabilityBudget] = {
             ("timescale", 1e2),
             ("PT", None),
         ),
-        models=(("repulsive", False), ("gadget2", True)),
+        models=(("gadget2", True), ("repulsive", False)),
         step_settings=(
             (1e-3, 1.0, (64, 250)),
             (5e-3, 1.0, _NGB_SMALL),
@@ -429,7 +434,7 @@ BUDGETS: dict[str, StabilityBudget] = {
             (_LIM, 3.0, _NGB_SMALL),
             (_LIM, 10.0, _NGB_SMALL),
         ),
-        step_models=(("repulsive", False),),
+        step_models=(("gadget2", True),),
         jitters=(0.1, 0.3, 0.5),
         noise_T0=(0.6, 0.8),
         kappa0s=(0.0, 0.5),
@@ -471,7 +476,7 @@ BUDGETS: dict[str, StabilityBudget] = {
                 (_LIM, 10.0),
             )
         ),
-        step_models=(("repulsive", False), ("gadget2", True)),
+        step_models=(("gadget2", True), ("repulsive", False)),
         jitters=(0.05, 0.1, 0.2, 0.3, 0.5, 1.0),
         noise_T0=(0.3, 0.6, 0.8, 1.0, 1.2),
         kappa0s=(0.0, 0.005, 0.05, 0.15, 0.5),
@@ -528,7 +533,7 @@ def make_cells(budget: StabilityBudget) -> list[tuple[str, Cell]]:
             # The engine's limits set the step (the conduction limit shrinks with κ0).
             cell = replace(base, kappa0=kappa0, alpha=alpha, dt_max=_LIM)
             out.append(("transport", cell))
-    for sound_speed in ("repulsive", "adiabatic", "gadget2"):
+    for sound_speed in ("gadget2", "repulsive", "adiabatic"):
         for T0 in budget.ideal_T0:
             for kind, tau in budget.ideal_couplings:
                 cell = replace(

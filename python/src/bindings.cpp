@@ -137,6 +137,7 @@ PYBIND11_MODULE(_engine, m) {
       .def_readwrite("courant", &Params::courant)
       .def_readwrite("conduction_factor", &Params::conduction_factor)
       .def_readwrite("acceleration_factor", &Params::acceleration_factor)
+      .def_readwrite("temperature_factor", &Params::temperature_factor)
       .def_readwrite("h_tolerance", &Params::h_tolerance)
       .def_readwrite("cell_particles", &Params::cell_particles)
       .def_property(
@@ -251,6 +252,7 @@ PYBIND11_MODULE(_engine, m) {
                                d["courant"] = l.courant;
                                d["acceleration"] = l.acceleration;
                                d["conduction"] = l.conduction;
+                               d["temperature"] = l.temperature;
                                return d;
                              })
       .def_property_readonly("timers",

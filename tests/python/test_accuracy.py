@@ -144,6 +144,19 @@ def test_cell_in_study_range_is_stable(glass: Path) -> None:
     assert rec["steps"] == 500
 
 
+def test_temperature_limit_keeps_a_weakly_damped_quench_positive(glass: Path) -> None:
+    # Gadget-2's sound speed (0 where P <= 0) damps the liquid weakly: at dt_max = 5e-3
+    # the ST quench at T0 = 0.6 overshot T = 0 at t = 2.2 (measured) until the step was
+    # limited by the temperature change (time.temperature_factor).
+    cell = _cell(T0=0.6, thermostat="ST", dt_max=5e-3, t_max=3.5)
+    assert (cell.sound_speed, cell.balsara) == ("gadget2", True)  # the defaults
+    rec = S.run_cell(cell, glass)
+    assert rec["status"] == "stable", rec["message"]
+    # (Without the limit the same quench failed in one glass of this recipe and not in
+    # another: where it strikes is chaotic, so only the protected run is asserted.)
+    assert rec["steps"] > 3.5 / 5e-3  # the limit did bind
+
+
 def test_cell_far_past_courant_fails_with_a_named_quantity(glass: Path) -> None:
     # All step limits x 30 (Courant factor 9): the first steps overshoot (measured: rho
     # reached 1/b at t = 1.56 after one step).

@@ -609,3 +609,19 @@ def test_sod_shock_tube_converges_to_exact_riemann() -> None:
     assert fine["v"] / finest["v"] > 1.08  # measured 1.20
     assert coarse["P"] / fine["P"] > 1.15  # measured 1.31
     assert fine["P"] / finest["P"] > 1.08  # measured 1.20
+
+
+def test_temperature_change_limit(random_fluid: dict[str, np.ndarray]) -> None:
+    """dt <= f T_i / |dT_i/dt| with dT/dt = (du/dt + a drho/dt)/k_b (eq. 13); f = 0 is off."""
+    f = random_fluid
+    p = make_params(n_ngb=64)
+    assert p.temperature_factor == 0.3  # the default
+    sim = E.Simulation(f["pos"], f["vel"], f["mass"], f["u"], BOX_A, p)
+    eos = ref.EosParams()
+    dT_dt = (np.asarray(sim.dudt) + eos.a * np.asarray(sim.drho_dt)) / eos.k_b
+    expected = np.min(0.3 * np.asarray(sim.T) / np.abs(dT_dt))
+    assert sim.limits["temperature"] == pytest.approx(expected, rel=1e-12)
+    off = E.Simulation(
+        f["pos"], f["vel"], f["mass"], f["u"], BOX_A, make_params(n_ngb=64, temperature_factor=0.0)
+    )
+    assert off.limits["temperature"] == np.inf

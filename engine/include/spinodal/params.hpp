@@ -33,11 +33,11 @@ struct Params {
   VdwEos eos{};
   int n_ngb = 250;          // mass-weighted neighbour number defining h
   double alpha_visc = 1.0;  // artificial viscosity constant alpha (eq. 11)
-  ViscositySoundSpeed viscosity_sound_speed = ViscositySoundSpeed::repulsive;
+  ViscositySoundSpeed viscosity_sound_speed = ViscositySoundSpeed::gadget2;
   double gadget_gamma = 5.0 / 3.0;  // Gadget-2's GAMMA, used by ViscositySoundSpeed::gadget2
   // Gadget-2's Balsara switch: Pi_ij scaled by (f_i + f_j)/2 with
   // f = |div v| / (|div v| + |curl v| + 1e-4 c/h), which spares shear flows.
-  bool balsara = false;
+  bool balsara = true;
   double kappa0 = 0.05;  // kappa = kappa0 rho (eq. 10)
   ThermostatKind thermostat = ThermostatKind::none;
   double T0 = 0.8;       // heat-bath temperature
@@ -49,6 +49,8 @@ struct Params {
   // lattice, measured) stays below 1.
   double conduction_factor = 0.015;
   double acceleration_factor = 0.3;  // dt <= factor * sqrt(h_i / |a_i|)
+  // dt <= factor * T_i / |dT_i/dt| (timestep.cpp); 0 switches the limit off.
+  double temperature_factor = 0.3;
   // Relative tolerance of the mass in the kernel, (4 pi/3) h^3 rho = N_ngb m, in the h
   // solve (h to a third of it). 1e-4 is what production SPH codes use; the density always
   // belongs exactly to the h it was summed with, so only the grad-h link between the two

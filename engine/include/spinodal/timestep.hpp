@@ -1,6 +1,7 @@
-// The shared time step: the smallest of the Courant, acceleration and conduction limits
-// over all particles, and dt_max. Every particle sits on this one level, which the paper's
-// binary hierarchy reduces to when no particle needs a smaller step than the largest.
+// The shared time step: the smallest of the Courant, acceleration, conduction and
+// temperature-change limits over all particles, and dt_max. Every particle sits on this one level,
+// which the paper's binary hierarchy reduces to when no particle needs a smaller step than the
+// largest.
 #pragma once
 
 #include "spinodal/params.hpp"
@@ -13,6 +14,7 @@ struct TimeStepLimits {
   double courant;  // min_i courant h_i / v_sig,i
   double acceleration;
   double conduction;
+  double temperature;  // min_i temperature_factor T_i / |dT_i/dt|
 };
 
 TimeStepLimits next_time_step(const Particles& p, const Params& params);
