@@ -35,7 +35,12 @@ threads:
   glass: 2
   run: 1                 # 2 runs side by side on 2 cores
 
-run: {}                  # extra run settings for every run (docs/config.md)
+# Extra run settings for every run (docs/config.md). The default study keeps the
+# viscosity of the accuracy study that chose its resolution (docs/accuracy): Gadget-2's
+# (the engine's default since issue 9, docs/paper_check) takes 2-3 times more steps once
+# the liquid forms and does not fit the 30-minute budget at N = 8192 (README).
+run:
+  sph: {viscosity_sound_speed: repulsive, balsara: false}
 overrides: []            # per-scene run settings, e.g.
 #  - match: {T0: 1.0}                 # any of T0, thermostat, tau, seed
 #    run: {time: {t_max: 20.0}}

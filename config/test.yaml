@@ -39,5 +39,6 @@ accuracy:                # target `accuracy` only (not part of the study)
   jobs: 2
   cost: wall_s
 
-run: {}
+run:                     # the default study's viscosity (config/config.yaml)
+  sph: {viscosity_sound_speed: repulsive, balsara: false}
 overrides: []
