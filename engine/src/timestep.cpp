@@ -12,7 +12,7 @@ TimeStepLimits next_time_step(const Particles& p, const Params& params) {
   const bool momentum = params.physics.momentum;
   const bool conduction = params.physics.conduction && params.kappa0 > 0.0;
   // (min is exact, so the reduction gives the same bits with any thread count.)
-  const double a = params.eos.a, k_b = params.eos.k_b;
+  const double a_vdw = params.eos.a, k_b = params.eos.k_b;
   const double thermal_factor = params.temperature_factor;
 #pragma omp parallel for schedule(static) reduction(min : courant, accel, cond, thermal)
   for (std::size_t i = 0; i < p.n; ++i) {
@@ -32,7 +32,7 @@ TimeStepLimits next_time_step(const Particles& p, const Params& params) {
     // (Gadget-2's sound speed, which vanishes where P <= 0) lets it overshoot T = 0
     // within one step of the other limits (docs/accuracy, stability map).
     if (thermal_factor > 0.0) {
-      const double dT_dt = (p.dudt[i] + (momentum ? a * p.drho_dt[i] : 0.0)) / k_b;
+      const double dT_dt = (p.dudt[i] + (momentum ? a_vdw * p.drho_dt[i] : 0.0)) / k_b;
       if (dT_dt != 0.0) thermal = std::min(thermal, thermal_factor * p.T[i] / std::abs(dT_dt));
     }
   }

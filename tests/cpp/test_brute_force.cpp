@@ -93,8 +93,11 @@ double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<doubl
         dudt += pf_i * p.mass[j] * Fi * vr;
         if (vr < 0.0) {
           const double w = vr / r;
-          const double pi = -params.alpha_visc * (p.c[i] + p.c[j] - 3.0 * w) * w /
-                            (2.0 * 0.5 * (p.rho[i] + p.rho[j]));
+          // The viscosity's sound speed and Balsara factors as the engine has them (the
+          // defaults: Gadget-2's; tests/python checks both against their formulas).
+          const double pi = -params.alpha_visc * (p.c_visc[i] + p.c_visc[j] - 3.0 * w) * w /
+                            (2.0 * 0.5 * (p.rho[i] + p.rho[j])) * 0.5 *
+                            (p.balsara[i] + p.balsara[j]);
           s -= p.mass[j] * pi * Fbar;
           dudt += 0.5 * p.mass[j] * pi * Fbar * vr;
         }
