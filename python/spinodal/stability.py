@@ -38,22 +38,24 @@ failure on stderr (with ``--strict`` it then exits with status 4, after writing 
 outputs).
 
 ``python -m spinodal.stability --out-dir DIR [--budget small|full]`` writes
-``DIR/stability.csv`` and ``DIR/stability_map.pdf`` / ``.png``; ``small`` (54 cells)
-took 90 s on two cores (2026-12-13, in ``snakemake --cores 2 accuracy``), ``full``
-(about 200 cells) is estimated at 10-20 min.
+``DIR/stability.csv`` and ``DIR/stability_map.pdf`` / ``.png``; ``small`` has 94 cells,
+``full`` 652 (1970 s on two cores, 2026-12-16). Besides the three panels above, the
+thermostat panel is repeated for every viscosity option (sound speed x Balsara switch),
+the time-step panel for the default and the repulsive viscosity, and two more panels
+vary κ0 x α (``transport``) and the ideal gas a = b = 0 for every sound speed.
 
-Findings (small budget; docs/accuracy/):
+Findings (full budget; docs/accuracy/):
 
-- no NumericalError, NaN or hang anywhere with the default step limits, for any T0 in
-  0.3 .. 1.2, any coupling, Δt_max up to 5 × 10⁻³, N_ngb 32 .. 400 and glass jitter up to
-  0.3 spacings; jitter 0.5 puts particles so close that ρ ≥ 1/b at t = 0;
-- past the limits (all three factors x 3 or x 10) the quench fails with T < 0 within
-  0.4-2.5 time units, naming the particle;
-- inside the study's range nothing fails. (Before 2026-12-13, ST and fast couplings at
-  T0 = 0.6 stopped once the vapour thinned towards the binodal density, ρ_v = 0.0156,
-  where a vapour kernel needs more than half the box at small N: at t = 2.28 with
-  N = 512, t = 13.9 with N = 4096, N_ngb = 100. The engine now sums such wide kernels
-  over every periodic image; only a kernel wider than the box is a failure.)
+- no NumericalError, NaN or hang anywhere with the default step limits (the
+  temperature-change limit included), for any T0 in 0.3 .. 1.2, any coupling, any
+  viscosity option, Δt_max up to 10⁻², N_ngb 32 .. 400, glass jitter up to 0.3 spacings,
+  κ0 up to 0.5, α up to 3 and the ideal gas; jitter 0.5 puts particles so close that
+  ρ ≥ 1/b at t = 0;
+- past the limits (all four factors x 4 or x 10) the quench fails with T < 0 within
+  0.4-2.7 time units, naming the particle;
+- inside the study's range nothing fails. Without the temperature-change limit, the
+  default (Gadget-2) viscosity stopped ST quenches at T0 = 0.6 and 0.7 with T < 0 at
+  t = 2.2 (N = 512, N_ngb = 64, Δt_max = 5 × 10⁻³).
 """
 
 from __future__ import annotations
