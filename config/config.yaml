@@ -37,8 +37,8 @@ threads:
 
 # Extra run settings for every run (docs/config.md). The default study keeps the
 # viscosity of the accuracy study that chose its resolution (docs/accuracy): Gadget-2's
-# (the engine's default since issue 9, docs/paper_check) takes 2-3 times more steps once
-# the liquid forms and does not fit the 30-minute budget at N = 8192 (README).
+# (the engine's default since issue 9, docs/paper_check) took twice the steps once the
+# liquid formed in a short test (README), and the default study was not re-timed with it.
 run:
   sph: {viscosity_sound_speed: repulsive, balsara: false}
 overrides: []            # per-scene run settings, e.g.
