@@ -662,7 +662,7 @@ def test_dry_run_paper_check(tmp_path: Path) -> None:
     assert not {"paper_check", "model_study", "paper_check_run"} & set(in_all)
     # The generated run configurations: the paper's resolution, the scene's t_max and
     # the variant's settings on top of the common ones.
-    base = "results/paper_check/check/variant~default/seed~1"
+    base = f"results/paper_check/check/variant~{pc['check']['variant']}/seed~1"
     target = f"{base}/T0~0.8/thermostat~none/tau~inf/config.yaml"
     proc = _snakemake(tmp_path, CONFIGS / "config.yaml", "--cores", "1", target)
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -4,74 +4,6 @@
 # `threads` cores. Tables and figures go to results/paper_check/ and, by the targets,
 # to docs/paper_check/.
 
-# The default file lives in the checkout (the workflow may run in another directory).
-PC_CONFIG = config.get(
-    "paper_check", str(Path(workflow.basedir).parent / "config" / "paper_check.yaml")
-)
-PAPER_CHECK = yaml.safe_load(Path(PC_CONFIG).read_text(encoding="utf-8"))
-PC_DIR = "results/paper_check"
-PC_DOCS = "docs/paper_check"
-PC_FIGURES = ["fig3", "fig6", "fig7"]
-
-
-def _couplings(scene):
-    """(thermostat kind, tau path value) of every coupling of a scene."""
-    out = []
-    for c in scene["couplings"]:
-        if c == "ST":
-            out.append(("scaling", "0"))
-        elif c == "PT":
-            out.append(("none", "inf"))
-        else:
-            out.append(("timescale", fmt(c)))
-    return out
-
-
-def pc_runs(variant, part):
-    """Run files of one variant for the scenes and seeds of `check` or `model_study`."""
-    block = PAPER_CHECK[part]
-    return [
-        f"{PC_DIR}/{part}/variant~{variant}/seed~{seed}/T0~{fmt(scene['T0'])}/"
-        f"thermostat~{kind}/tau~{tau}/run.nc"
-        for seed in block["seeds"]
-        for scene in block["scenes"]
-        for kind, tau in _couplings(scene)
-    ]
-
-
-def _scene_t_max(part, T0, kind, tau):
-    for scene in PAPER_CHECK[part]["scenes"]:
-        if math.isclose(float(scene["T0"]), T0) and (kind, tau) in _couplings(scene):
-            return float(scene["t_max"])
-    raise WorkflowError(f"paper check: no {part} scene for T0 = {T0}, {kind}, tau = {tau}")
-
-
-def pc_run_config_yaml(wildcards):
-    """The run YAML of one paper-check run: run settings, variant, scene."""
-    T0 = float(wildcards.T0)
-    thermostat = {"kind": wildcards.thermostat, "T0": T0}
-    if wildcards.thermostat == "timescale":
-        thermostat["tau"] = float(wildcards.tau)
-    cfg = {
-        "sph": {"n_ngb": int(PAPER_CHECK["n_ngb"])},
-        "conduction": {"kappa0": float(PAPER_CHECK["kappa0"])},
-        "thermostat": thermostat,
-        "quench": {"T0": T0},
-        "time": {"t_max": _scene_t_max(wildcards.part, T0, wildcards.thermostat, wildcards.tau)},
-    }
-    cfg = deep_merge(cfg, PAPER_CHECK["run"])
-    cfg = deep_merge(cfg, PAPER_CHECK["variants"][wildcards.variant])
-    header = f"# Paper-check run, variant {wildcards.variant} (config/paper_check.yaml).\n"
-    return header + yaml.safe_dump(cfg, sort_keys=False)
-
-
-PC_GLASS = "results/glass/N~{}/ngb~{}/seed~{{seed}}/glass.nc".format(
-    PAPER_CHECK["n_particles"], PAPER_CHECK["n_ngb"]
-)
-PC_CHECK = PAPER_CHECK["check"]["variant"]
-PC_VARIANTS = list(PAPER_CHECK["variants"])
-
-
 rule paper_check_run_config:
     output:
         f"{PC_DIR}/{{part}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/config.yaml",
@@ -79,11 +11,15 @@ rule paper_check_run_config:
         part="check|model_study",
         seed=r"\d+",
         thermostat="timescale|scaling|none",
+    log:
+        f"results/logs/paper_check/{{part}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}.config.log",
     params:
         yaml=pc_run_config_yaml,
     localrule: True
+    conda:
+        "../envs/spinodal.yaml"
     shell:
-        "printf '%s' {params.yaml:q} > {output}"
+        "printf '%s' {params.yaml:q} > {output} 2> {log}"
 
 
 rule paper_check_run:
@@ -101,6 +37,8 @@ rule paper_check_run:
     params:
         engine=ENGINE_ID,
     threads: int(PAPER_CHECK["run"].get("threads", 2))
+    conda:
+        "../envs/spinodal.yaml"
     shell:
         "python -m spinodal.cli run {input.config} --ic {input.glass} --out {output}"
         " --threads {threads} > {log} 2>&1"
@@ -117,6 +55,8 @@ rule paper_check_reduce:
     log:
         f"results/logs/paper_check/{{part}}/variant~{{variant}}/reduce.log",
     localrule: True
+    conda:
+        "../envs/spinodal.yaml"
     shell:
         "python -m spinodal.cli reduce {input.runs} --out {output} > {log} 2>&1"
 
@@ -133,6 +73,8 @@ rule paper_check_table:
     log:
         f"results/logs/paper_check/{{part}}/variant~{{variant}}/table.log",
     localrule: True
+    conda:
+        "../envs/spinodal.yaml"
     shell:
         "python -m spinodal.paper_check --study {input.study} --out {output.md} > {log} 2>&1"
 
@@ -149,6 +91,8 @@ rule paper_check_figure:
     log:
         f"results/logs/paper_check/figures/{{figure}}.log",
     localrule: True
+    conda:
+        "../envs/spinodal.yaml"
     shell:
         "python -m spinodal.cli figure {wildcards.figure} --study {input.study}"
         " --T0 0.8 --out {output.pdf} > {log} 2>&1"
@@ -163,12 +107,16 @@ rule paper_check:
         table=f"{PC_DOCS}/paper_check.md",
         csv=f"{PC_DOCS}/paper_check.csv",
         figures=expand(f"{PC_DOCS}/{{figure}}.png", figure=PC_FIGURES),
+    log:
+        "results/logs/paper_check/docs.log",
+    params:
+        docs=lambda w, output: str(Path(output.table).parent),
     localrule: True
-    run:
-        shutil.copyfile(input.table, output.table)
-        shutil.copyfile(input.csv, output.csv)
-        for src, dst in zip(input.figures, output.figures):
-            shutil.copyfile(src, dst)
+    conda:
+        "../envs/spinodal.yaml"
+    shell:
+        "(cp {input.table} {output.table} && cp {input.csv} {output.csv}"
+        " && for f in {input.figures}; do cp $f {params.docs}/; done) > {log} 2>&1"
 
 
 rule model_study:
@@ -184,7 +132,11 @@ rule model_study:
             f"{v}={PC_DIR}/model_study/variant~{v}/paper_check.csv" for v in PC_VARIANTS
         ),
         config=PC_CONFIG,
+    log:
+        "results/logs/paper_check/model_study.log",
     localrule: True
+    conda:
+        "../envs/spinodal.yaml"
     shell:
         "python -m spinodal.paper_check --combine {params.variants}"
-        " --variants-config {params.config} --out {output}"
+        " --variants-config {params.config} --out {output} > {log} 2>&1"
