@@ -30,6 +30,8 @@ PHYSICS_CHOICES = {
     "no-viscosity": {"viscosity": False},
     "no-thermostat": {"thermostat": "none"},
     "hydro-only": {"conduction": False, "viscosity": False, "thermostat": "none"},
+    # The viscosity before issue 9 (the default study's): no Balsara pass in the density.
+    "repulsive-viscosity": {"sound_speed": "repulsive", "balsara": False},
 }
 
 
@@ -133,6 +135,9 @@ def bench(
     )
     params.conduction = choice.get("conduction", True)
     params.viscosity = choice.get("viscosity", True)
+    if "sound_speed" in choice:
+        params.viscosity_sound_speed = getattr(_engine.ViscositySoundSpeed, choice["sound_speed"])
+        params.balsara = choice["balsara"]
     rss_before = _peak_rss_bytes()
     sim = _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, params)
     sim.set_temperature(0.8)  # the quench

@@ -165,7 +165,14 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument(
         "--physics",
         default="all",
-        choices=["all", "no-conduction", "no-viscosity", "no-thermostat", "hydro-only"],
+        choices=[
+            "all",
+            "no-conduction",
+            "no-viscosity",
+            "no-thermostat",
+            "hydro-only",
+            "repulsive-viscosity",
+        ],
         help="which modules are on (default all)",
     )
     b.set_defaults(func=_bench)
