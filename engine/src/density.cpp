@@ -325,32 +325,22 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
         const double m_i = p.mass[i], inv_hi = inv_h[i];
         // The self term, W(0, h_i) m_i: w(0) = 1, 3 w + q dw/dq = 3.
         double w_i = m_i, dh_i = 3.0 * m_i;
-        if constexpr (!kVelocity) {
-#pragma omp simd reduction(+ : w_i, dh_i)
-          for (std::size_t k = i - first + 1; k < nb; ++k) {
-            const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
-            const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-            const KernelSums si = kernel_sums(r * inv_hi);
-            const KernelSums sj = kernel_sums(r * binv_h[k]);
-            w_i += bm[k] * si.w;
-            dh_i += bm[k] * si.dh;
-            jw[k] += m_i * sj.w;
-            jdh[k] += m_i * sj.dh;
-          }
-        } else {
-          const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i];
-          const double vzi = p.vel_pred.z()[i];
-          double div_i = 0.0, cx_i = 0.0, cy_i = 0.0, cz_i = 0.0;
+        // With kVelocity also the velocity-gradient sums; without, they stay zero and the
+        // compiler drops them.
+        const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i];
+        const double vzi = p.vel_pred.z()[i];
+        double div_i = 0.0, cx_i = 0.0, cy_i = 0.0, cz_i = 0.0;
 #pragma omp simd reduction(+ : w_i, dh_i, div_i, cx_i, cy_i, cz_i)
-          for (std::size_t k = i - first + 1; k < nb; ++k) {
-            const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
-            const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-            const KernelSums si = kernel_sums(r * inv_hi);
-            const KernelSums sj = kernel_sums(r * binv_h[k]);
-            w_i += bm[k] * si.w;
-            dh_i += bm[k] * si.dh;
-            jw[k] += m_i * sj.w;
-            jdh[k] += m_i * sj.dh;
+        for (std::size_t k = i - first + 1; k < nb; ++k) {
+          const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const KernelSums si = kernel_sums(r * inv_hi);
+          const KernelSums sj = kernel_sums(r * binv_h[k]);
+          w_i += bm[k] * si.w;
+          dh_i += bm[k] * si.dh;
+          jw[k] += m_i * sj.w;
+          jdh[k] += m_i * sj.dh;
+          if constexpr (kVelocity) {
             // v_ij . r_ij and v_ij x r_ij are the same seen from j (both factors flip).
             const double dvx = vxi - bvx[k], dvy = vyi - bvy[k], dvz = vzi - bvz[k];
             const double v_dot_r = dvx * dx + dvy * dy + dvz * dz;
@@ -367,6 +357,8 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
             jcy[k] += gj * cy;
             jcz[k] += gj * cz;
           }
+        }
+        if constexpr (kVelocity) {
           const std::size_t li = i - first;
           jdiv[li] += div_i;
           jcx[li] += cx_i;
