@@ -1,6 +1,7 @@
 # The SPH engine: one static library, one physics concern per source file.
 add_library(spinodal_engine STATIC
   src/cell_grid.cpp
+  src/conduction.cpp
   src/density.cpp
   src/errors.cpp
   src/forces.cpp

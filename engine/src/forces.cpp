@@ -237,7 +237,9 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
 void compute_forces(Particles& p, const CellGrid& grid, const Params& params) {
   const bool mom = params.physics.momentum;
   const bool visc = params.physics.viscosity && params.alpha_visc > 0.0;
-  const bool cond = params.physics.conduction && params.kappa0 > 0.0;
+  // (With RKL2 conduction is integrated on its own after the step: conduction.hpp.)
+  const bool cond = params.physics.conduction && params.kappa0 > 0.0 &&
+                    params.conduction_integrator == ConductionIntegrator::in_force_pass;
   if (mom && visc && cond) return force_loop<true, true, true>(p, grid, params);
   if (mom && visc) return force_loop<true, true, false>(p, grid, params);
   if (mom && cond) return force_loop<true, false, true>(p, grid, params);

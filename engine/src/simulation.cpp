@@ -66,6 +66,7 @@ void check_params(const Params& p, const std::array<double, 3>& box, std::size_t
   if (p.threads < 0) fail("threads must be >= 0");
   if (!(p.h_tolerance > 0.0 && p.h_tolerance < 0.1)) fail("h_tolerance must be in (0, 0.1)");
   if (!(p.cell_particles > 0.0)) fail("cell_particles must be > 0");
+  if (p.conduction_max_stages < 2) fail("conduction_max_stages must be >= 2");
 }
 
 }  // namespace
@@ -133,7 +134,7 @@ void Simulation::sort_into_cells() {
   permute(p_.id, order_, scratch_id_);
 }
 
-void Simulation::compute_state() {
+void Simulation::compute_state(double dt) {
   auto t0 = Clock::now();
   if (!density_valid_) {
     wrap_positions();
@@ -168,6 +169,23 @@ void Simulation::compute_state() {
       throw NumericalFailure(p_.id[i], "du/dt", p_.dudt[i], time_, "non-finite du/dt");
   }
   timers_.forces += seconds_since(t0);
+  if (dt > 0.0) add_conduction_rate(dt);
+}
+
+void Simulation::add_conduction_rate(double dt) {
+  if (params_.conduction_integrator != ConductionIntegrator::rkl2) return;
+  const auto t0 = Clock::now();
+  conduction_du_.resize(p_.n);
+  // The hydrodynamic du/dt of this force pass is the source (conduction.hpp).
+  conduction_stages_ = conduction_.increment(p_, grid_, params_, dt, p_.u.data(), p_.dudt.data(),
+                                             conduction_du_.data());
+  conduction_stages_total_ += conduction_stages_;
+  if (conduction_stages_ > 0) {
+    const double inv_dt = 1.0 / dt;
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < p_.n; ++i) p_.dudt[i] += conduction_du_[i] * inv_dt;
+  }
+  timers_.conduction += seconds_since(t0);
 }
 
 void Simulation::refresh_derived() { update_thermodynamics(p_, params_, p_.u.data(), time_); }
@@ -200,7 +218,7 @@ void Simulation::step() {
   timers_.other += seconds_since(t0);
 
   time_ += dt;
-  compute_state();
+  compute_state(dt);
 
   t0 = Clock::now();
   if (momentum) {
@@ -243,8 +261,22 @@ long Simulation::advance_to(double t_end, double max_wall_seconds) {
 void Simulation::prepare_forces() {
   p_.vel_pred.data = p_.vel.data;
   p_.u_pred = p_.u;
-  compute_state();
+  compute_state(0.0);
   limits_ = next_time_step(p_, params_);
+  if (params_.conduction_integrator == ConductionIntegrator::rkl2) {
+    // The conduction rate belongs to the first step, whose length it changes through the
+    // temperature-change limit: once more with the shorter step if it does.
+    std::vector<double> hydro_dudt = p_.dudt;
+    double dt = limits_.dt;
+    add_conduction_rate(dt);
+    limits_ = next_time_step(p_, params_);
+    if (limits_.dt < dt) {
+      dt = limits_.dt;
+      p_.dudt = hydro_dudt;
+      add_conduction_rate(dt);
+    }
+    limits_.dt = dt;  // the step the rate was made for
+  }
   dt_next_ = limits_.dt;
   forces_stale_ = false;
 }
@@ -315,7 +347,7 @@ std::size_t Simulation::memory_bytes() const {
                         &scratch_})
     bytes += v->capacity() * sizeof(double);
   bytes += (p_.id.capacity() + order_.capacity() + scratch_id_.capacity()) * sizeof(std::int64_t);
-  return bytes + grid_.memory_bytes();
+  return bytes + grid_.memory_bytes() + conduction_.memory_bytes();
 }
 
 double Simulation::kinetic_energy() const {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "spinodal/conduction.hpp"
+
 namespace spinodal {
 
 TimeStepLimits next_time_step(const Particles& p, const Params& params) {
@@ -36,8 +38,13 @@ TimeStepLimits next_time_step(const Particles& p, const Params& params) {
       if (dT_dt != 0.0) thermal = std::min(thermal, thermal_factor * p.T[i] / std::abs(dT_dt));
     }
   }
-  const double dt = std::min({params.dt_max, courant, accel, cond, thermal});
-  return {dt, courant, accel, cond, thermal};
+  // RKL2 (conduction.hpp) takes conduction steps up to (s^2 + s - 2)/4 times the explicit
+  // limit in s stages.
+  const double cond_limit = params.conduction_integrator == ConductionIntegrator::rkl2
+                                ? rkl2_max_step(cond, params.conduction_max_stages)
+                                : cond;
+  const double dt = std::min({params.dt_max, courant, accel, cond_limit, thermal});
+  return {dt, courant, accel, cond_limit, thermal, cond};
 }
 
 }  // namespace spinodal

@@ -296,9 +296,15 @@ def conduction_case(
     """Decay of T = 1.5 + 0.1 sin(2πx/Lx) on a frozen lattice nx x ny x ny (κ0 = 0.05).
 
     Spacing 1/nx, ρ0 = 0.5, the paper's vdW constants, momentum off (so only conduction
-    changes u); the step is the engine's conduction limit unless dt_max is smaller.
-    The mode amplitude is fitted over half a decay time. Row ``rate``:
+    changes u); the step is the engine's explicit conduction limit unless dt_max is
+    smaller. The mode amplitude is fitted over half a decay time. Row ``rate``:
     |fitted rate / (κ0 k²/k_b) − 1|.
+
+    This measures the SPH conduction operator, so it runs the explicit integrator: RKL2
+    (the default) would take the half decay time in one or two super-steps here, where no
+    other limit binds; its time error is tested on its own in
+    tests/python/test_engine_physics.py (second order, 6e-4 of the amplitude at 40
+    explicit steps).
     """
     kappa0 = 0.05
     ny = _slab_width(n_ngb)
@@ -308,7 +314,15 @@ def conduction_case(
     k = 2.0 * np.pi / box[0]
     T = 1.5 + 0.1 * np.sin(k * pos[:, 0])
     mass = np.full(len(pos), 0.5 * box.prod() / len(pos))
-    p = _params(threads, n_ngb=n_ngb, momentum=False, conduction=True, kappa0=kappa0, dt_max=dt_max)
+    p = _params(
+        threads,
+        n_ngb=n_ngb,
+        momentum=False,
+        conduction=True,
+        kappa0=kappa0,
+        dt_max=dt_max,
+        conduction_integrator=_engine.ConductionIntegrator.in_force_pass,
+    )
     rate = kappa0 * k**2
     times, amps = [], []
     with _Timer() as timer:

@@ -142,6 +142,24 @@ class ConductionConfig(_Section):
         "conduction coefficient κ0 in κ_i = κ0 ρ_i; 0 switches conduction off",
         ge=0,
     )
+    integrator: Literal["rkl2", "explicit"] = Field(
+        "rkl2",
+        description=(
+            "'rkl2': conduction integrated after each hydrodynamic step by Runge-Kutta-"
+            "Legendre super-steps (Meyer, Balsara & Aslam 2012), so it does not limit the "
+            "step; 'explicit': inside the force pass, dt <= 0.015 h² k_b/κ0 (the paper's "
+            "explicit scheme)"
+        ),
+    )
+    max_stages: int = Field(
+        20,
+        ge=2,
+        le=1000,
+        description=(
+            "most RKL2 stages per step; the step is limited to (s² + s − 2)/4 times the "
+            "explicit conduction limit with s this number"
+        ),
+    )
 
 
 class ThermostatConfig(_Section):

@@ -30,6 +30,12 @@ _SOUND_SPEEDS = {
 }
 
 
+_CONDUCTION_INTEGRATORS = {
+    "rkl2": _engine.ConductionIntegrator.rkl2,
+    "explicit": _engine.ConductionIntegrator.in_force_pass,
+}
+
+
 def make_params(config: RunConfig) -> _engine.Params:
     """Engine parameters from a validated run configuration."""
     p = _engine.Params()
@@ -40,6 +46,8 @@ def make_params(config: RunConfig) -> _engine.Params:
     p.gadget_gamma = config.sph.gadget_gamma
     p.balsara = config.sph.balsara
     p.kappa0 = config.conduction.kappa0
+    p.conduction_integrator = _CONDUCTION_INTEGRATORS[config.conduction.integrator]
+    p.conduction_max_stages = config.conduction.max_stages
     p.thermostat = _KINDS[config.thermostat.kind]
     p.T0 = config.thermostat.T0
     if config.thermostat.kind == "timescale":

@@ -20,6 +20,7 @@
 #endif
 
 namespace py = pybind11;
+using spinodal::ConductionIntegrator;
 using spinodal::Params;
 using spinodal::Simulation;
 using spinodal::ThermostatKind;
@@ -115,6 +116,10 @@ PYBIND11_MODULE(_engine, m) {
       .value("adiabatic", ViscositySoundSpeed::adiabatic)
       .value("gadget2", ViscositySoundSpeed::gadget2);
 
+  py::enum_<ConductionIntegrator>(m, "ConductionIntegrator")
+      .value("in_force_pass", ConductionIntegrator::in_force_pass)
+      .value("rkl2", ConductionIntegrator::rkl2);
+
   py::class_<Params>(m, "Params", "Physics and numerics parameters (defaults: the paper's)")
       .def(py::init<>())
       .def_property(
@@ -136,6 +141,8 @@ PYBIND11_MODULE(_engine, m) {
       .def_readwrite("dt_max", &Params::dt_max)
       .def_readwrite("courant", &Params::courant)
       .def_readwrite("conduction_factor", &Params::conduction_factor)
+      .def_readwrite("conduction_integrator", &Params::conduction_integrator)
+      .def_readwrite("conduction_max_stages", &Params::conduction_max_stages)
       .def_readwrite("acceleration_factor", &Params::acceleration_factor)
       .def_readwrite("temperature_factor", &Params::temperature_factor)
       .def_readwrite("h_tolerance", &Params::h_tolerance)
@@ -252,6 +259,8 @@ PYBIND11_MODULE(_engine, m) {
                                d["courant"] = l.courant;
                                d["acceleration"] = l.acceleration;
                                d["conduction"] = l.conduction;
+                               d["conduction_explicit"] = l.conduction_explicit;
+                               d["conduction_stages"] = s.conduction_stages();
                                d["temperature"] = l.temperature;
                                return d;
                              })
@@ -262,6 +271,7 @@ PYBIND11_MODULE(_engine, m) {
                                d["neighbour_search"] = t.neighbour_search;
                                d["density"] = t.density;
                                d["forces"] = t.forces;
+                               d["conduction"] = t.conduction;
                                d["other"] = t.other;
                                return d;
                              })

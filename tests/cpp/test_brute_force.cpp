@@ -18,8 +18,10 @@ using namespace spinodal;
 
 // n random particles of mean density ~0.3 in `box`; returns the largest h / box edge.
 // (Random sets cluster: a small excluded volume b keeps the densest clusters legal.)
+// Conduction is checked both inside the force pass and as the RKL2 stepper's rate
+// (conduction.hpp), which must agree with the same brute-force sum.
 double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<double, 3>& box,
-                                unsigned seed, double vdw_b) {
+                                unsigned seed, double vdw_b, ConductionIntegrator integrator) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   std::vector<double> pos(3 * n), vel(3 * n), mass(n), u(n);
@@ -36,6 +38,7 @@ double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<doubl
   params.eos.b = vdw_b;
   params.thermostat = ThermostatKind::none;
   params.threads = 2;
+  params.conduction_integrator = integrator;
   Simulation sim(n, pos.data(), vel.data(), mass.data(), u.data(), box, params);
   const Particles& p = sim.particles();
 
@@ -74,8 +77,19 @@ double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<doubl
   for (std::size_t k = 0; k < 3 * n; ++k) acc_scale = std::max(acc_scale, std::abs(p.acc.data[k]));
   double dudt_scale = 0.0;
   for (std::size_t i = 0; i < n; ++i) dudt_scale = std::max(dudt_scale, std::abs(p.dudt[i]));
+  const bool rkl2 = integrator == ConductionIntegrator::rkl2;
+  std::vector<double> cond_rate(n, 0.0), cond_du(n, 0.0);
+  ConductionStepper stepper;
+  if (rkl2) {
+    stepper.build_pairs(p, sim.grid(), params);
+    stepper.rate(p, params, p.u.data(), cond_rate.data());
+  }
+  std::vector<double> bf_dudt(n);
+  double cond_scale = 0.0;
+  for (std::size_t i = 0; i < n; ++i) cond_scale = std::max(cond_scale, std::abs(cond_rate[i]));
+  if (rkl2) check::truth(cond_scale > 0.0, "the conduction rate is not zero");
   for (std::size_t i = 0; i < n; ++i) {
-    double a[3] = {0, 0, 0}, dudt = 0.0;
+    double a[3] = {0, 0, 0}, dudt = 0.0, dudt_cond = 0.0;
     const double pf_i = p.f[i] * p.P[i] / (p.rho[i] * p.rho[i]);
     for (std::size_t j = 0; j < n; ++j) {
       if (j == i) continue;
@@ -102,7 +116,7 @@ double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<doubl
           dudt += 0.5 * p.mass[j] * pi * Fbar * vr;
         }
         const double ki = params.kappa0 * p.rho[i], kj = params.kappa0 * p.rho[j];
-        dudt += p.mass[j] / (p.rho[i] * p.rho[j]) * (ki + kj) * (p.T[i] - p.T[j]) * Fbar;
+        dudt_cond += p.mass[j] / (p.rho[i] * p.rho[j]) * (ki + kj) * (p.T[i] - p.T[j]) * Fbar;
         a[0] += s * dx;
         a[1] += s * dy;
         a[2] += s * dz;
@@ -111,16 +125,33 @@ double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<doubl
     check::near(p.acc.x()[i], a[0], 1e-11 * acc_scale, "acc x vs brute force");
     check::near(p.acc.y()[i], a[1], 1e-11 * acc_scale, "acc y vs brute force");
     check::near(p.acc.z()[i], a[2], 1e-11 * acc_scale, "acc z vs brute force");
-    check::near(p.dudt[i], dudt, 1e-11 * dudt_scale, "du/dt vs brute force");
+    bf_dudt[i] = dudt;
+    if (rkl2) {
+      check::near(cond_rate[i], dudt_cond, 1e-11 * cond_scale,
+                  "RKL2 conduction rate vs brute force");
+    } else {
+      check::near(p.dudt[i], dudt + dudt_cond, 1e-11 * dudt_scale, "du/dt vs brute force");
+    }
+  }
+  if (rkl2) {
+    // The force pass's du/dt holds the RKL2 change over the first step, divided by it, with
+    // the rest of du/dt (the brute force's) as the source (conduction.hpp).
+    stepper.increment(p, sim.grid(), params, sim.dt_next(), p.u.data(), bf_dudt.data(),
+                      cond_du.data());
+    for (std::size_t i = 0; i < n; ++i)
+      check::near(p.dudt[i] - cond_du[i] / sim.dt_next(), bf_dudt[i], 1e-11 * dudt_scale,
+                  "du/dt without conduction vs brute force");
   }
   return h_max / std::min({box[0], box[1], box[2]});
 }
 
 int main() {
   // n_ngb well above the self term (20.6 m_i) of the Wendland C4 kernel.
-  const double dense = compare_with_brute_force(800, 100, {1.0, 0.8, 1.2}, 7, 0.5);
-  check::truth(dense < 0.5, "the dense set's kernels are narrower than half the box");
-  const double sparse = compare_with_brute_force(100, 60, {1.0, 0.9, 1.1}, 3, 0.05);
-  check::truth(sparse > 0.5 && sparse < 1.0, "the sparse set's kernels span 0.5 to 1 box");
+  for (auto integrator : {ConductionIntegrator::in_force_pass, ConductionIntegrator::rkl2}) {
+    const double dense = compare_with_brute_force(800, 100, {1.0, 0.8, 1.2}, 7, 0.5, integrator);
+    check::truth(dense < 0.5, "the dense set's kernels are narrower than half the box");
+    const double sparse = compare_with_brute_force(100, 60, {1.0, 0.9, 1.1}, 3, 0.05, integrator);
+    check::truth(sparse > 0.5 && sparse < 1.0, "the sparse set's kernels span 0.5 to 1 box");
+  }
   return check::report("test_brute_force");
 }

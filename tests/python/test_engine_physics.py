@@ -176,6 +176,9 @@ def test_density_and_forces_match_brute_force(
         conduction=conduction,
         viscosity_sound_speed=getattr(E.ViscositySoundSpeed, sound_speed),
         balsara=balsara,
+        # The force pass's conduction term (the RKL2 rate is checked against brute force
+        # in tests/cpp/test_brute_force.cpp).
+        conduction_integrator=E.ConductionIntegrator.in_force_pass,
     )
     f = random_fluid
     sim = E.Simulation(f["pos"], f["vel"], f["mass"], f["u"], BOX_A, p)
@@ -457,17 +460,32 @@ def _mode_amplitude(sim: E.Simulation, values: np.ndarray, k: float) -> float:
     return float(2.0 * np.mean((values - np.mean(values)) * np.sin(k * x)))
 
 
-def test_conduction_mode_decays_at_kappa0_k2() -> None:
+@pytest.mark.parametrize("integrator", ["in_force_pass", "rkl2"])
+@pytest.mark.parametrize("steps_per_explicit_limit", [0.01 / 0.015, 40.0])
+def test_conduction_mode_decays_at_kappa0_k2(
+    integrator: str, steps_per_explicit_limit: float
+) -> None:
+    """The fundamental mode decays at kappa0 k^2 / c_v, explicitly and with RKL2 steps of
+    40 times the explicit limit (s = 13 stages)."""
     kappa0, n_ngb = 0.05, 100
-    # The step is fixed well inside the explicit stability limit (see the next test).
+    kind = getattr(E.ConductionIntegrator, integrator)
+    if kind == E.ConductionIntegrator.in_force_pass and steps_per_explicit_limit > 1.0:
+        pytest.skip("explicit conduction is unstable beyond its limit")
     probe, _, _ = _conduction_lattice(n_ngb, kappa0=kappa0)
-    dt = 0.01 * probe.h[0] ** 2 / kappa0
-    sim, k, dT = _conduction_lattice(n_ngb, kappa0=kappa0, dt_max=dt)
+    # 0.01 h^2 / kappa0 is well inside the explicit stability limit (see the next test).
+    dt = steps_per_explicit_limit * 0.015 * probe.h[0] ** 2 / kappa0
+    sim, k, dT = _conduction_lattice(n_ngb, kappa0=kappa0, dt_max=dt, conduction_integrator=kind)
     rate = kappa0 * k**2 / 1.0  # c_v = k_b = 1
+    assert sim.dt == pytest.approx(dt, rel=1e-12)  # no other limit binds
 
-    # Sign: heat flows from hot to cold, du/dt ~ -sin on the hot crest.
+    # Sign: heat flows from hot to cold, u falls on the hot crest.
+    u0 = np.asarray(sim.u).copy()
     sim.advance(1)
-    assert _mode_amplitude(sim, np.asarray(sim.dudt), k) < 0.0
+    assert _mode_amplitude(sim, np.asarray(sim.u) - u0, k) < 0.0
+    if kind == E.ConductionIntegrator.rkl2:
+        assert sim.limits["conduction_stages"] == (
+            2 if dt < 0.015 * probe.h[0] ** 2 / kappa0 else 13
+        )
     e_int0 = sim.internal_energy()
 
     times, amps = [], []
@@ -475,13 +493,46 @@ def test_conduction_mode_decays_at_kappa0_k2() -> None:
         sim.advance_to(float(t))
         times.append(sim.time)
         amps.append(_mode_amplitude(sim, np.asarray(sim.T), k))
-    assert amps[0] == pytest.approx(dT * np.exp(-rate * times[0]), rel=1e-3)
+    # Within 3 % of the decay so far (the SPH rate's own bias, below), and (rate dt)^2 / 2:
+    # u between the ends of a step is interpolated by its half kicks (RKL2's steps).
+    decay = rate * times[0]
+    interpolation = 0.5 * (rate * dt) ** 2
+    assert amps[0] == pytest.approx(dT * np.exp(-decay), rel=0.03 * decay + interpolation + 1e-4)
     fit_rate = -np.polyfit(times, np.log(amps), 1)[0]
     # Measured fit_rate / (kappa0 k^2) - 1 = -1.41 % at n_ngb 100 (-2.2 % at 64, -5.7 % at
     # 50: the SPH Laplacian's n_ngb bias, including the +0.43 % density bias in m/rho).
     assert fit_rate == pytest.approx(rate, rel=0.03)
     # Conduction only moves heat: sum m u is conserved (measured 1e-15 relative).
     assert sim.internal_energy() == pytest.approx(e_int0, rel=1e-12)
+
+
+def test_rkl2_matches_explicit_conduction_at_second_order() -> None:
+    """RKL2 with 20 and 40 times the explicit step against a converged explicit run, on
+    the fundamental mode plus its fifth harmonic (which decays 25 times faster)."""
+    kappa0, n_ngb = 0.05, 64
+    probe, _, _ = _conduction_lattice(n_ngb, kappa0=kappa0)
+    dt_explicit = 0.015 * probe.h[0] ** 2 / kappa0
+    runs = {}
+    for name, kind, dt in (
+        ("explicit", E.ConductionIntegrator.in_force_pass, 0.5 * dt_explicit),
+        ("rkl2_20", E.ConductionIntegrator.rkl2, 20.0 * dt_explicit),
+        ("rkl2_40", E.ConductionIntegrator.rkl2, 40.0 * dt_explicit),
+    ):
+        sim, k, dT = _conduction_lattice(
+            n_ngb, kappa0=kappa0, dt_max=dt, conduction_integrator=kind
+        )
+        x = np.asarray(sim.pos)[:, 0]
+        T = np.asarray(sim.T) + 0.5 * dT * np.sin(5 * k * x)
+        sim.set_temperature(by_id(sim, T))
+        sim.advance_to(400.0 * dt_explicit)
+        runs[name] = by_id(sim, np.asarray(sim.T))
+    error_20 = np.max(np.abs(runs["rkl2_20"] - runs["explicit"]))
+    error_40 = np.max(np.abs(runs["rkl2_40"] - runs["explicit"]))
+    # Measured 5.9e-4 dT at 40 times the explicit step, below the SPH operator's own bias
+    # (1.4 % in the rate), and second order: the error falls about 4 times when the step
+    # is halved.
+    assert error_40 < 2e-3 * dT
+    assert 2.5 < error_40 / error_20 < 6.0
 
 
 def test_conduction_default_time_step_is_stable() -> None:
@@ -492,7 +543,9 @@ def test_conduction_default_time_step_is_stable() -> None:
     # factor above ~0.029 amplifies round-off exponentially (measured: 0.03 stable,
     # 0.04 and the default 0.1 end in T < 0 within ~30 steps). A stable run keeps the
     # temperature a pure sine mode to round-off.
-    sim, k, dT = _conduction_lattice(64, kappa0=0.05, dt_max=1.0)
+    sim, k, dT = _conduction_lattice(
+        64, kappa0=0.05, dt_max=1.0, conduction_integrator=E.ConductionIntegrator.in_force_pass
+    )
     assert sim.dt == sim.limits["conduction"]  # the conduction limit sets the step
     factor = sim.params.conduction_factor
     try:
@@ -509,6 +562,27 @@ def test_conduction_default_time_step_is_stable() -> None:
     residual = T - T.mean() - a_sin * np.sin(k * x) - a_cos * np.cos(k * x)
     assert np.max(np.abs(residual)) < 1e-9 * dT
     assert 0.0 < a_sin < dT
+
+
+def test_rkl2_longest_step_is_stable() -> None:
+    # With dt_max = 1 the RKL2 step is its own limit, (s^2 + s - 2)/4 = 104.5 times the
+    # explicit one at s = max_stages = 20: a stable super-step keeps the temperature a
+    # pure sine mode to round-off (an unstable one amplifies the checkerboard mode).
+    sim, k, dT = _conduction_lattice(64, kappa0=0.05, dt_max=1.0)
+    assert sim.params.conduction_integrator == E.ConductionIntegrator.rkl2  # the default
+    assert sim.dt == sim.limits["conduction"]
+    assert sim.dt == pytest.approx(104.5 * sim.limits["conduction_explicit"], rel=1e-12)
+    sim.advance(30)
+    assert sim.limits["conduction_stages"] == 20
+    x = np.asarray(sim.pos)[:, 0]
+    T = np.asarray(sim.T)
+    a_sin = _mode_amplitude(sim, T, k)
+    a_cos = float(2.0 * np.mean((T - T.mean()) * np.cos(k * x)))
+    residual = T - T.mean() - a_sin * np.sin(k * x) - a_cos * np.cos(k * x)
+    assert np.max(np.abs(residual)) < 1e-9 * dT
+    # 30 steps of 104.5 explicit limits: exp(-kappa0 k^2 t) within the SPH rate's bias.
+    t = sim.time
+    assert a_sin == pytest.approx(dT * np.exp(-0.05 * k**2 * t), rel=0.03 * 0.05 * k**2 * t)
 
 
 # --------------------------------------------------------------- (g) sound speed

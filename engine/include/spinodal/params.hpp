@@ -23,6 +23,12 @@ enum class ViscositySoundSpeed {
   gadget2,    // Gadget-2's hydra.c: sqrt(gamma P / rho), with P <= 0 giving 0
 };
 
+// How heat conduction (eqs. 9-10) is integrated in time (conduction.hpp).
+enum class ConductionIntegrator {
+  in_force_pass,  // explicit, inside the force pass: dt <= conduction_factor h^2 k_b / kappa0
+  rkl2,           // RKL2 super-steps after each hydrodynamic step: the step is not limited by it
+};
+
 struct PhysicsSwitches {
   bool momentum = true;    // integrate eq. 6; off = frozen particles (conduction-only scenes)
   bool viscosity = true;   // artificial viscosity, eq. 11
@@ -48,6 +54,9 @@ struct Params {
   // fastest decay rate of the SPH conduction operator (about 34-59 kappa0 / h^2 on a
   // lattice, measured) stays below 1.
   double conduction_factor = 0.015;
+  ConductionIntegrator conduction_integrator = ConductionIntegrator::rkl2;
+  // Most RKL2 stages per step: dt <= dt_explicit (s^2 + s - 2)/4 with s this number.
+  int conduction_max_stages = 20;
   double acceleration_factor = 0.3;  // dt <= factor * sqrt(h_i / |a_i|)
   // dt <= factor * T_i / |dT_i/dt| (timestep.cpp); 0 switches the limit off.
   double temperature_factor = 0.3;

@@ -6,6 +6,7 @@
 //   x += v dt                                    (drift)
 //   v_pred = v + a dt/2, u_pred = u + du/dt dt/2 (prediction used by the forces)
 //   neighbour search, density (eq. 5, 7), equation of state (eqs. 12-13), forces (6, 8-11)
+//   (RKL2: du/dt += conduction's change over dt from u, at the new positions; conduction.hpp)
 //   v += a dt/2, u += du/dt dt/2                 (kick)
 //   thermostat (eqs. 14-16), next dt
 #pragma once
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "spinodal/cell_grid.hpp"
+#include "spinodal/conduction.hpp"
 #include "spinodal/density.hpp"
 #include "spinodal/params.hpp"
 #include "spinodal/particles.hpp"
@@ -27,7 +29,8 @@ struct Timers {
   double neighbour_search = 0.0;  // cell build and reordering
   double density = 0.0;           // smoothing lengths, density, grad-h, equation of state
   double forces = 0.0;
-  double other = 0.0;  // kicks, drift, thermostat, time step
+  double conduction = 0.0;  // RKL2 super-steps (conduction.hpp); 0 when in the force pass
+  double other = 0.0;       // kicks, drift, thermostat, time step
 };
 
 class Simulation {
@@ -63,8 +66,12 @@ class Simulation {
   const std::array<double, 3>& box() const { return box_; }
   Particles& particles() { return p_; }
   const Particles& particles() const { return p_; }
+  const CellGrid& grid() const { return grid_; }
   const Timers& timers() const { return timers_; }
   const DensityStats& density_stats() const { return density_stats_; }
+  // RKL2 stages of the last step, and of all steps so far.
+  int conduction_stages() const { return conduction_stages_; }
+  long conduction_stages_total() const { return conduction_stages_total_; }
 
   // Bytes held by the particle arrays, the cell grid and the step's scratch buffers.
   std::size_t memory_bytes() const;
@@ -77,7 +84,10 @@ class Simulation {
  private:
   void wrap_positions();
   void sort_into_cells();
-  void compute_state();    // neighbour search + density + EOS + forces at the predicted state
+  // Neighbour search + density + EOS + forces at the predicted state; with RKL2, the
+  // conduction rate over a step dt (> 0) from the half-step energies p.u.
+  void compute_state(double dt);
+  void add_conduction_rate(double dt);
   void refresh_derived();  // T, P, c from the final u (for views and diagnostics)
   void prepare_forces();   // forces and dt at the current state (v_pred = v, u_pred = u)
 
@@ -94,6 +104,10 @@ class Simulation {
   bool forces_stale_ = false;
   Timers timers_;
   DensityStats density_stats_;
+  ConductionStepper conduction_;
+  std::vector<double> conduction_du_;
+  int conduction_stages_ = 0;
+  long conduction_stages_total_ = 0;
   std::vector<std::int64_t> order_;
   std::vector<double> scratch_;
   std::vector<std::int64_t> scratch_id_;

@@ -13,8 +13,9 @@ struct TimeStepLimits {
   double dt;       // the step to take
   double courant;  // min_i courant h_i / v_sig,i
   double acceleration;
-  double conduction;
-  double temperature;  // min_i temperature_factor T_i / |dT_i/dt|
+  double conduction;           // the conduction limit on the step (RKL2: its max_stages step)
+  double temperature;          // min_i temperature_factor T_i / |dT_i/dt|
+  double conduction_explicit;  // min_i conduction_factor h_i^2 k_b / kappa0
 };
 
 TimeStepLimits next_time_step(const Particles& p, const Params& params);

@@ -1,0 +1,214 @@
+#include "spinodal/conduction.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "spinodal/pair_physics.hpp"
+
+namespace spinodal {
+
+int rkl2_stages(double dt, double dt_explicit) {
+  if (!std::isfinite(dt_explicit)) return 0;
+  // The smallest s with dt <= dt_explicit (s^2 + s - 2)/4 (Meyer et al. 2012, eq. 18).
+  const double ratio = dt / dt_explicit;
+  int s = static_cast<int>(std::ceil(0.5 * (-1.0 + std::sqrt(9.0 + 16.0 * ratio))));
+  s = std::max(s, 2);
+  while (rkl2_max_step(dt_explicit, s) < dt) ++s;  // round-off at the boundary
+  return s;
+}
+
+double rkl2_max_step(double dt_explicit, int stages) {
+  return dt_explicit * (stages * stages + stages - 2) / 4.0;
+}
+
+namespace {
+
+// The candidates of one cell (pair_cells, as in the force pass), with what the pair
+// coefficient needs.
+struct PairBuffer {
+  std::vector<std::size_t> index;
+  std::vector<double> x, y, z, inv_h, inv_rho, kappa, c;
+  void clear() {
+    index.clear();
+    for (auto* v : {&x, &y, &z, &inv_h, &inv_rho, &kappa}) v->clear();
+  }
+};
+
+}  // namespace
+
+void ConductionStepper::build_pairs(const Particles& p, const CellGrid& grid,
+                                    const Params& params) {
+  const double kappa0 = params.kappa0;
+  const int n_cells = grid.n_cells();
+#pragma omp parallel
+  {
+#pragma omp single
+    pairs_.resize(static_cast<std::size_t>(omp_get_num_threads()));
+    PairList& out = pairs_[static_cast<std::size_t>(omp_get_thread_num())];
+    out.i.clear();
+    out.j.clear();
+    out.c.clear();
+    std::vector<NeighbourCell> cells;
+    PairBuffer b;
+    auto h_of = [&](std::size_t j) { return p.h[j]; };
+    // The force pass's schedule: the same cells, so the same pairs, on each thread.
+#pragma omp for schedule(static, 4)
+    for (int cell = 0; cell < n_cells; ++cell) {
+      const std::size_t first = grid.cell_begin(cell), last = grid.cell_end(cell);
+      if (first == last) continue;
+      grid.pair_cells(cell, cells);
+      b.clear();
+      grid.for_each_candidate(cell, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(cell),
+                              h_of, [&](std::size_t j, double xj, double yj, double zj) {
+                                b.index.push_back(j);
+                                b.x.push_back(xj);
+                                b.y.push_back(yj);
+                                b.z.push_back(zj);
+                                b.inv_h.push_back(1.0 / p.h[j]);
+                                b.inv_rho.push_back(1.0 / p.rho[j]);
+                                b.kappa.push_back(kappa0 * p.rho[j]);
+                              });
+      const std::size_t nb = b.x.size();
+      b.c.resize(nb);
+      const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
+      const double *binv_h = b.inv_h.data(), *binv_rho = b.inv_rho.data(), *bk = b.kappa.data();
+      double* bc = b.c.data();
+      for (std::size_t i = first; i < last; ++i) {
+        const std::size_t li = i - first;  // i's own place in the buffer
+        const double xi = bx[li], yi = by[li], zi = bz[li];
+        const double inv_hi = binv_h[li], inv_rho_i = binv_rho[li], kappa_i = bk[li];
+        // Branch-free, vectorised: kernels vanish beyond their support.
+#pragma omp simd
+        for (std::size_t k = li + 1; k < nb; ++k) {
+          const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const double F_bar = 0.5 * (kernel_gradient_factor(r * inv_hi, inv_hi) +
+                                      kernel_gradient_factor(r * binv_h[k], binv_h[k]));
+          // conduction_term with unit masses and unit temperature difference.
+          bc[k] = conduction_term(1.0, inv_rho_i, binv_rho[k], kappa_i, bk[k], 1.0, 0.0, F_bar);
+        }
+        for (std::size_t k = li + 1; k < nb; ++k) {
+          const std::size_t j = b.index[k];
+          // (A periodic image of i itself carries no heat: T_i - T_i = 0.)
+          if (bc[k] == 0.0 || j == i) continue;
+          out.i.push_back(static_cast<std::uint32_t>(i));
+          out.j.push_back(static_cast<std::uint32_t>(j));
+          out.c.push_back(bc[k]);
+        }
+      }
+    }
+  }
+}
+
+void ConductionStepper::rate(const Particles& p, const Params& params, const double* u,
+                             double* dudt) {
+  const std::size_t n = p.n;
+  const double a = params.eos.a, inv_k_b = 1.0 / params.eos.k_b;
+  temperature_.resize(n);
+  double* T = temperature_.data();
+  const double* m = p.mass.data();
+  const int n_lists = static_cast<int>(pairs_.size());
+#pragma omp parallel
+  {
+    const int n_threads = omp_get_num_threads(), t = omp_get_thread_num();
+#pragma omp single
+    sums_.resize(n * static_cast<std::size_t>(n_threads - 1));
+    // (The implicit barrier of single: the scratch is sized.)
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) T[i] = (u[i] + a * p.rho[i]) * inv_k_b;  // eq. 13
+    double* s = t == 0 ? dudt : sums_.data() + static_cast<std::size_t>(t - 1) * n;
+    std::fill(s, s + n, 0.0);
+    // Each thread sweeps the lists it built (any others too, should the team be smaller).
+    for (int list_index = t; list_index < n_lists; list_index += n_threads) {
+      const PairList& list = pairs_[static_cast<std::size_t>(list_index)];
+      const std::size_t np = list.c.size();
+      const std::uint32_t *pi = list.i.data(), *pj = list.j.data();
+      const double* pc = list.c.data();
+      for (std::size_t k = 0; k < np; ++k) {
+        const std::uint32_t i = pi[k], j = pj[k];
+        const double q = pc[k] * (T[i] - T[j]);
+        s[i] += m[j] * q;
+        s[j] -= m[i] * q;
+      }
+    }
+#pragma omp barrier
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+      for (int v = 1; v < n_threads; ++v) dudt[i] += sums_[static_cast<std::size_t>(v - 1) * n + i];
+  }
+}
+
+int ConductionStepper::increment(const Particles& p, const CellGrid& grid, const Params& params,
+                                 double dt, const double* u, const double* source, double* du) {
+  if (!(params.physics.conduction && params.kappa0 > 0.0)) return 0;
+  // The explicit limit at the present smoothing lengths (timestep.cpp has the reason).
+  double h_min = std::numeric_limits<double>::infinity();
+#pragma omp parallel for schedule(static) reduction(min : h_min)
+  for (std::size_t i = 0; i < p.n; ++i) h_min = std::min(h_min, p.h[i]);
+  const double dt_explicit =
+      params.conduction_factor * h_min * h_min * params.eos.k_b / params.kappa0;
+  const int s = rkl2_stages(dt, dt_explicit);
+  if (s == 0 || !(dt > 0.0)) return 0;
+  build_pairs(p, grid, params);
+  const std::size_t n = p.n;
+  for (auto* v : {&y0_, &y_prev_, &y_prev2_, &l0_, &l_}) v->resize(n);
+  double *y0 = y0_.data(), *y1 = y_prev_.data(), *y2 = y_prev2_.data();
+  double *l0 = l0_.data(), *l = l_.data();
+  std::copy(u, u + p.n, y0);
+  // L(Y) = conduction rate + the constant source (the rest of du/dt).
+  auto full_rate = [&](const double* y, double* out) {
+    rate(p, params, y, out);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) out[i] += source[i];
+  };
+  full_rate(y0, l0);
+  // RKL2 coefficients (Meyer et al. 2012, eqs. 16-17): b_0 = b_1 = b_2 = 1/3,
+  // b_j = (j^2 + j - 2) / (2 j (j + 1)), a_j = 1 - b_j, w_1 = 4 / (s^2 + s - 2).
+  auto b_of = [](int j) { return j <= 2 ? 1.0 / 3.0 : (j * j + j - 2.0) / (2.0 * j * (j + 1.0)); };
+  const double w1 = 4.0 / (s * s + s - 2.0);
+  // Stage 1: Y_1 = Y_0 + mu~_1 dt L(Y_0), mu~_1 = b_1 w_1. (y2 holds Y_{j-2}, y1 Y_{j-1}.)
+  const double mu1 = b_of(1) * w1 * dt;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    y2[i] = y0[i];
+    y1[i] = y0[i] + mu1 * l0[i];
+  }
+  for (int j = 2; j <= s; ++j) {
+    full_rate(y1, l);
+    const double mu = (2.0 * j - 1.0) / j * b_of(j) / b_of(j - 1);
+    const double nu = -(j - 1.0) / j * b_of(j) / b_of(j - 2);
+    const double mu_t = mu * w1;
+    const double gamma_t = -(1.0 - b_of(j - 1)) * mu_t;
+    const double c0 = 1.0 - mu - nu;
+    // Y_j = mu Y_{j-1} + nu Y_{j-2} + (1 - mu - nu) Y_0 + mu~ dt L(Y_{j-1}) + gamma~ dt L(Y_0),
+    // written over Y_{j-2}, which is no longer needed; then the two swap names.
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+      y2[i] = mu * y1[i] + nu * y2[i] + c0 * y0[i] + dt * (mu_t * l[i] + gamma_t * l0[i]);
+    std::swap(y1, y2);
+  }
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) du[i] = y1[i] - y0[i] - dt * source[i];
+  return s;
+}
+
+std::size_t ConductionStepper::pair_count() const {
+  std::size_t total = 0;
+  for (const PairList& l : pairs_) total += l.c.size();
+  return total;
+}
+
+std::size_t ConductionStepper::memory_bytes() const {
+  std::size_t bytes = 0;
+  for (const PairList& l : pairs_)
+    bytes +=
+        (l.i.capacity() + l.j.capacity()) * sizeof(std::uint32_t) + l.c.capacity() * sizeof(double);
+  for (const auto* v : {&temperature_, &sums_, &y0_, &y_prev_, &y_prev2_, &l0_, &l_})
+    bytes += v->capacity() * sizeof(double);
+  return bytes;
+}
+
+}  // namespace spinodal
