@@ -29,7 +29,7 @@ namespace {
 // The candidates of one cell (pair_cells, as in the force pass), with what the pair
 // coefficient needs.
 struct PairBuffer {
-  std::vector<std::size_t> index;
+  std::vector<std::uint32_t> index;
   std::vector<double> x, y, z, inv_h, inv_rho, kappa, c;
   void clear() {
     index.clear();
@@ -43,14 +43,14 @@ void ConductionStepper::build_pairs(const Particles& p, const CellGrid& grid,
                                     const Params& params) {
   const double kappa0 = params.kappa0;
   const int n_cells = grid.n_cells();
+  pairs_.repeats =
+      2.0 * grid.global_hmax() > std::min({grid.box()[0], grid.box()[1], grid.box()[2]});
 #pragma omp parallel
   {
 #pragma omp single
-    pairs_.resize(static_cast<std::size_t>(omp_get_num_threads()));
-    PairList& out = pairs_[static_cast<std::size_t>(omp_get_thread_num())];
-    out.i.clear();
-    out.j.clear();
-    out.c.clear();
+    pairs_.lists.resize(static_cast<std::size_t>(omp_get_num_threads()));
+    ConductionPairs::List& out = pairs_.lists[static_cast<std::size_t>(omp_get_thread_num())];
+    out.clear();
     std::vector<NeighbourCell> cells;
     PairBuffer b;
     auto h_of = [&](std::size_t j) { return p.h[j]; };
@@ -63,7 +63,7 @@ void ConductionStepper::build_pairs(const Particles& p, const CellGrid& grid,
       b.clear();
       grid.for_each_candidate(cell, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(cell),
                               h_of, [&](std::size_t j, double xj, double yj, double zj) {
-                                b.index.push_back(j);
+                                b.index.push_back(static_cast<std::uint32_t>(j));
                                 b.x.push_back(xj);
                                 b.y.push_back(yj);
                                 b.z.push_back(zj);
@@ -87,17 +87,10 @@ void ConductionStepper::build_pairs(const Particles& p, const CellGrid& grid,
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
           const double F_bar = 0.5 * (kernel_gradient_factor(r * inv_hi, inv_hi) +
                                       kernel_gradient_factor(r * binv_h[k], binv_h[k]));
-          // conduction_term with unit masses and unit temperature difference.
-          bc[k] = conduction_term(1.0, inv_rho_i, binv_rho[k], kappa_i, bk[k], 1.0, 0.0, F_bar);
+          bc[k] = conduction_coefficient(inv_rho_i, binv_rho[k], kappa_i, bk[k], F_bar);
         }
-        for (std::size_t k = li + 1; k < nb; ++k) {
-          const std::size_t j = b.index[k];
-          // (A periodic image of i itself carries no heat: T_i - T_i = 0.)
-          if (bc[k] == 0.0 || j == i) continue;
-          out.i.push_back(static_cast<std::uint32_t>(i));
-          out.j.push_back(static_cast<std::uint32_t>(j));
-          out.c.push_back(bc[k]);
-        }
+        ConductionPairs::append_row(out, static_cast<std::uint32_t>(i), bc + li + 1,
+                                    b.index.data() + li + 1, nb - li - 1);
       }
     }
   }
@@ -110,7 +103,8 @@ void ConductionStepper::rate(const Particles& p, const Params& params, const dou
   temperature_.resize(n);
   double* T = temperature_.data();
   const double* m = p.mass.data();
-  const int n_lists = static_cast<int>(pairs_.size());
+  const int n_lists = static_cast<int>(pairs_.lists.size());
+  const bool repeats = pairs_.repeats;
 #pragma omp parallel
   {
     const int n_threads = omp_get_num_threads(), t = omp_get_thread_num();
@@ -121,17 +115,36 @@ void ConductionStepper::rate(const Particles& p, const Params& params, const dou
     for (std::size_t i = 0; i < n; ++i) T[i] = (u[i] + a * p.rho[i]) * inv_k_b;  // eq. 13
     double* s = t == 0 ? dudt : sums_.data() + static_cast<std::size_t>(t - 1) * n;
     std::fill(s, s + n, 0.0);
-    // Each thread sweeps the lists it built (any others too, should the team be smaller).
+    // Each thread sweeps the lists it recorded (any others too, should the team be smaller).
     for (int list_index = t; list_index < n_lists; list_index += n_threads) {
-      const PairList& list = pairs_[static_cast<std::size_t>(list_index)];
-      const std::size_t np = list.c.size();
-      const std::uint32_t *pi = list.i.data(), *pj = list.j.data();
-      const double* pc = list.c.data();
-      for (std::size_t k = 0; k < np; ++k) {
-        const std::uint32_t i = pi[k], j = pj[k];
-        const double q = pc[k] * (T[i] - T[j]);
-        s[i] += m[j] * q;
-        s[j] -= m[i] * q;
+      const ConductionPairs::List& list = pairs_.lists[static_cast<std::size_t>(list_index)];
+      const std::uint32_t* pj = list.j.data();
+      const float* pc = list.c.data();
+      std::size_t begin = 0;
+      for (std::size_t r = 0; r < list.row_i.size(); ++r) {
+        const std::uint32_t i = list.row_i[r];
+        const std::size_t end = list.row_end[r];
+        const double T_i = T[i], m_i = m[i];
+        double sum_i = 0.0;
+        if (!repeats) {
+          // The j of a row are distinct: the scatter to s[j] vectorises.
+#pragma omp simd reduction(+ : sum_i)
+          for (std::size_t k = begin; k < end; ++k) {
+            const std::uint32_t j = pj[k];
+            const double q = static_cast<double>(pc[k]) * (T_i - T[j]);
+            sum_i += m[j] * q;
+            s[j] -= m_i * q;
+          }
+        } else {
+          for (std::size_t k = begin; k < end; ++k) {
+            const std::uint32_t j = pj[k];
+            const double q = static_cast<double>(pc[k]) * (T_i - T[j]);
+            sum_i += m[j] * q;
+            s[j] -= m_i * q;
+          }
+        }
+        s[i] += sum_i;
+        begin = end;
       }
     }
 #pragma omp barrier
@@ -141,8 +154,8 @@ void ConductionStepper::rate(const Particles& p, const Params& params, const dou
   }
 }
 
-int ConductionStepper::increment(const Particles& p, const CellGrid& grid, const Params& params,
-                                 double dt, const double* u, const double* source, double* du) {
+int ConductionStepper::increment(const Particles& p, const Params& params, double dt,
+                                 const double* u, const double* source, double* du) {
   if (!(params.physics.conduction && params.kappa0 > 0.0)) return 0;
   // The explicit limit at the present smoothing lengths (timestep.cpp has the reason).
   double h_min = std::numeric_limits<double>::infinity();
@@ -152,7 +165,6 @@ int ConductionStepper::increment(const Particles& p, const CellGrid& grid, const
       params.conduction_factor * h_min * h_min * params.eos.k_b / params.kappa0;
   const int s = rkl2_stages(dt, dt_explicit);
   if (s == 0 || !(dt > 0.0)) return 0;
-  build_pairs(p, grid, params);
   const std::size_t n = p.n;
   for (auto* v : {&y0_, &y_prev_, &y_prev2_, &l0_, &l_}) v->resize(n);
   double *y0 = y0_.data(), *y1 = y_prev_.data(), *y2 = y_prev2_.data();
@@ -195,17 +207,8 @@ int ConductionStepper::increment(const Particles& p, const CellGrid& grid, const
   return s;
 }
 
-std::size_t ConductionStepper::pair_count() const {
-  std::size_t total = 0;
-  for (const PairList& l : pairs_) total += l.c.size();
-  return total;
-}
-
 std::size_t ConductionStepper::memory_bytes() const {
-  std::size_t bytes = 0;
-  for (const PairList& l : pairs_)
-    bytes +=
-        (l.i.capacity() + l.j.capacity()) * sizeof(std::uint32_t) + l.c.capacity() * sizeof(double);
+  std::size_t bytes = pairs_.memory_bytes();
   for (const auto* v : {&temperature_, &sums_, &y0_, &y_prev_, &y_prev2_, &l0_, &l_})
     bytes += v->capacity() * sizeof(double);
   return bytes;

@@ -29,10 +29,13 @@ struct ForceSums {
 // buffered particles, added to their sums once the cell is done.
 struct ForceBuffer {
   std::vector<std::size_t> index;
+  std::vector<std::uint32_t> index32;  // the same, for the recorded conduction pairs
+  std::vector<double> cond;            // conduction coefficients of one row (RKL2)
   std::vector<double> x, y, z, vx, vy, vz, m, h, inv_h, rho, inv_rho, pf, c, c_visc, balsara, T;
   std::vector<double> ax, ay, az, dudt, div, vsig;
   void clear() {
     index.clear();
+    index32.clear();
     for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &m, &h, &inv_h, &rho, &inv_rho, &pf, &c, &c_visc,
                     &balsara, &T})
       v->clear();
@@ -50,6 +53,7 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
   grid.for_each_candidate(cell, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(cell), h_of,
                           [&](std::size_t j, double xj, double yj, double zj) {
                             b.index.push_back(j);
+                            b.index32.push_back(static_cast<std::uint32_t>(j));
                             b.x.push_back(xj);
                             b.y.push_back(yj);
                             b.z.push_back(zj);
@@ -73,9 +77,12 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
 // Every pair once (Newton's third law): particle i of the cell against the buffered
 // particles after it. Each side's terms come from the same per-pair functions with the
 // roles of i and j swapped; the compiler shares what the two have in common.
-template <bool kMomentum, bool kViscosity, bool kConduction>
+// kRecord: store every pair's conduction coefficient for the RKL2 stages
+// (conduction_pairs.hpp) instead of adding conduction to du/dt.
+template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params& params,
-                const double* pf, const double* inv_h, ForceBuffer& b, ForceSums& out) {
+                const double* pf, const double* inv_h, ForceBuffer& b, ForceSums& out,
+                ConductionPairs::List* record) {
   const double alpha = params.alpha_visc;
   const double kappa0 = params.kappa0;
   const std::size_t nb = b.x.size();
@@ -87,6 +94,8 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
   const double *bcv = b.c_visc.data(), *bbal = b.balsara.data();
   double *jax = b.ax.data(), *jay = b.ay.data(), *jaz = b.az.data();
   double *jdudt = b.dudt.data(), *jdiv = b.div.data(), *jvsig = b.vsig.data();
+  if constexpr (kRecord) b.cond.resize(nb);
+  double* bcond = b.cond.data();
   const std::size_t first = grid.cell_begin(cell);
   for (std::size_t i = first; i < grid.cell_end(cell); ++i) {
     const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
@@ -137,6 +146,8 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
           du_j += viscous_heating(m_i, pi, F_bar, v_dot_r);
         }
       }
+      if constexpr (kRecord)
+        bcond[k] = conduction_coefficient(inv_rho_i, binv_rho[k], kappa_i, kappa0 * brho[k], F_bar);
       if constexpr (kConduction) {
         const double kappa_j = kappa0 * brho[k];
         du_i += conduction_term(m_j, inv_rho_i, binv_rho[k], kappa_i, kappa_j, T_i, bT[k], F_bar);
@@ -153,6 +164,9 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
       jdudt[k] += du_j;
     }
     const std::size_t li = i - first;  // i's own sums live in the buffer too
+    if constexpr (kRecord)
+      ConductionPairs::append_row(*record, static_cast<std::uint32_t>(i), bcond + li + 1,
+                                  b.index32.data() + li + 1, nb - li - 1);
     jax[li] += ax;
     jay[li] += ay;
     jaz[li] += az;
@@ -171,8 +185,8 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
   }
 }
 
-template <bool kMomentum, bool kViscosity, bool kConduction>
-void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
+template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
+void force_loop(Particles& p, const CellGrid& grid, const Params& params, ConductionPairs* record) {
   const int n_cells = grid.n_cells();
   const std::size_t n = p.n;
   // Per-particle factors once per pass, not once per pair: f P / rho^2 and 1/h.
@@ -194,6 +208,11 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
       // Six sums per particle for every thread after the first.
       n_threads = omp_get_num_threads();
       size_thread_sums(p.scratch_thread_sums, n, 6, n_threads);
+      if constexpr (kRecord) {
+        record->lists.resize(static_cast<std::size_t>(n_threads));
+        const auto& L = grid.box();
+        record->repeats = 2.0 * grid.global_hmax() > std::min({L[0], L[1], L[2]});
+      }
     }
     const int t = omp_get_thread_num();
     double* const own[6] = {p.acc.x(),     p.acc.y(),        p.acc.z(),
@@ -201,6 +220,11 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
     double* a[6];
     for (int k = 0; k < 6; ++k) a[k] = thread_sum_array(own, p.scratch_thread_sums, n, 6, k, t);
     ForceSums out{a[0], a[1], a[2], a[3], a[4], a[5]};
+    ConductionPairs::List* own_record = nullptr;
+    if constexpr (kRecord) {
+      own_record = &record->lists[static_cast<std::size_t>(t)];
+      own_record->clear();
+    }
 
     std::vector<NeighbourCell> cells;
     ForceBuffer b;
@@ -211,7 +235,8 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
       if (grid.cell_begin(cell) == grid.cell_end(cell)) continue;
       grid.pair_cells(cell, cells);
       fill_buffer(p, grid, cell, cells, pf, inv_h, b);
-      cell_pairs<kMomentum, kViscosity, kConduction>(p, cell, grid, params, pf, inv_h, b, out);
+      cell_pairs<kMomentum, kViscosity, kConduction, kRecord>(p, cell, grid, params, pf, inv_h, b,
+                                                              out, own_record);
     }
     // (The implicit barrier of the loop: every thread's sums are complete.)
 #pragma omp for schedule(static)
@@ -234,17 +259,25 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params) {
 
 }  // namespace
 
-void compute_forces(Particles& p, const CellGrid& grid, const Params& params) {
+void compute_forces(Particles& p, const CellGrid& grid, const Params& params,
+                    ConductionPairs* record) {
   const bool mom = params.physics.momentum;
   const bool visc = params.physics.viscosity && params.alpha_visc > 0.0;
-  // (With RKL2 conduction is integrated on its own after the step: conduction.hpp.)
-  const bool cond = params.physics.conduction && params.kappa0 > 0.0 &&
-                    params.conduction_integrator == ConductionIntegrator::in_force_pass;
-  if (mom && visc && cond) return force_loop<true, true, true>(p, grid, params);
-  if (mom && visc) return force_loop<true, true, false>(p, grid, params);
-  if (mom && cond) return force_loop<true, false, true>(p, grid, params);
-  if (mom) return force_loop<true, false, false>(p, grid, params);
-  if (cond) return force_loop<false, false, true>(p, grid, params);
+  const bool conduction_on = params.physics.conduction && params.kappa0 > 0.0;
+  // RKL2 (conduction.hpp): the pass records the conduction pairs and leaves conduction
+  // out of du/dt.
+  const bool rec = record != nullptr && conduction_on;
+  const bool cond = conduction_on && !rec;
+  if (rec) {
+    if (mom && visc) return force_loop<true, true, false, true>(p, grid, params, record);
+    if (mom) return force_loop<true, false, false, true>(p, grid, params, record);
+    return force_loop<false, false, false, true>(p, grid, params, record);
+  }
+  if (mom && visc && cond) return force_loop<true, true, true, false>(p, grid, params, nullptr);
+  if (mom && visc) return force_loop<true, true, false, false>(p, grid, params, nullptr);
+  if (mom && cond) return force_loop<true, false, true, false>(p, grid, params, nullptr);
+  if (mom) return force_loop<true, false, false, false>(p, grid, params, nullptr);
+  if (cond) return force_loop<false, false, true, false>(p, grid, params, nullptr);
   // Nothing acts: frozen particles without conduction.
   std::fill(p.acc.data.begin(), p.acc.data.end(), 0.0);
   std::fill(p.dudt.begin(), p.dudt.end(), 0.0);

@@ -160,7 +160,8 @@ void Simulation::compute_state(double dt) {
   update_thermodynamics(p_, params_, p_.u_pred.data(), time_);
   timers_.density += seconds_since(t0);
   t0 = Clock::now();
-  compute_forces(p_, grid_, params_);
+  const bool rkl2 = params_.conduction_integrator == ConductionIntegrator::rkl2;
+  compute_forces(p_, grid_, params_, rkl2 ? &conduction_.pairs() : nullptr);
   for (std::size_t i = 0; i < p_.n; ++i) {
     const double a = p_.acc.x()[i] + p_.acc.y()[i] + p_.acc.z()[i];
     if (!std::isfinite(a))
@@ -177,8 +178,8 @@ void Simulation::add_conduction_rate(double dt) {
   const auto t0 = Clock::now();
   conduction_du_.resize(p_.n);
   // The hydrodynamic du/dt of this force pass is the source (conduction.hpp).
-  conduction_stages_ = conduction_.increment(p_, grid_, params_, dt, p_.u.data(), p_.dudt.data(),
-                                             conduction_du_.data());
+  conduction_stages_ =
+      conduction_.increment(p_, params_, dt, p_.u.data(), p_.dudt.data(), conduction_du_.data());
   conduction_stages_total_ += conduction_stages_;
   if (conduction_stages_ > 0) {
     const double inv_dt = 1.0 / dt;

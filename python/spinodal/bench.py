@@ -1,13 +1,20 @@
 """``spinodal bench``: the engine's cost per particle-step, as one JSON line.
 
-It runs the real engine on a relaxed glass right after the quench to T0 = 0.8 (the
-study's first steps, the most expensive ones per step since nothing has separated yet),
-with every physics module on unless told otherwise, and reports the wall time split
-between neighbour search, density (with the h solve and equation of state), forces and
-the rest, the peak memory per particle and the build's flags.
+It runs the real engine with every physics module on unless told otherwise, in one of
+two states:
 
-Glasses are cached in ``results/bench/glasses/`` so that repeated benchmarks measure the
-engine, not the glass maker.
+- ``glass``: a relaxed glass right after the quench to T0 = 0.8 (the study's first steps);
+- ``demixed``: the same quench run on (ST, T0 = 0.8) until half the mass is liquid, a
+  state after the onset with liquid domains and dilute vapour, whose wide vapour kernels
+  and Newton solves cost what the later part of a run costs.
+
+It reports the wall time split between neighbour search, density (with the h solve and
+equation of state), forces, the conduction super-steps and the rest, the simulated time
+per wall second (which counts the fewer steps of RKL2 conduction), the peak memory per
+particle and the build's flags.
+
+Glasses and demixed states are cached in ``results/bench/`` so that repeated benchmarks
+measure the engine, not the glass maker.
 """
 
 from __future__ import annotations
@@ -23,6 +30,10 @@ from spinodal import _engine
 from spinodal.io import InitialConditions, read_initial_conditions, write_initial_conditions
 
 GLASS_CACHE = Path("results/bench/glasses")
+STATE_CACHE = Path("results/bench/states")
+STATES = ("glass", "demixed")
+# The quench of every benchmark: ST to T0 = 0.8 (the study's deepest quench at 0.8).
+BENCH_T0 = 0.8
 
 PHYSICS_CHOICES = {
     "all": {},
@@ -57,6 +68,42 @@ def bench_glass(n: int, n_ngb: int, seed: int, threads: int) -> InitialCondition
     path.parent.mkdir(parents=True, exist_ok=True)
     write_initial_conditions(path, ic)
     return ic
+
+
+def demixed_state(ic: InitialConditions, n_ngb: int, threads: int, tag: str) -> InitialConditions:
+    """The glass ``ic`` quenched (ST, T0 = 0.8, default step limits) until the liquid mass
+    fraction reaches 0.5, as initial conditions with velocities and energies (cached)."""
+    path = STATE_CACHE / f"demixed_{tag}.nc"
+    if path.exists():
+        return read_initial_conditions(path)
+    params = _engine.Params()
+    params.n_ngb = n_ngb
+    params.threads = threads
+    params.thermostat = _engine.ThermostatKind.scaling
+    params.T0 = BENCH_T0
+    params.dt_max = 5e-3
+    sim = _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, params)
+    sim.set_temperature(BENCH_T0)
+    mass = np.asarray(sim.mass)
+    while sim.time < 5.0:
+        sim.advance_to(sim.time + 0.05)
+        if np.sum(mass[np.asarray(sim.rho) > 2.0 / 3.0]) >= 0.5 * np.sum(mass):
+            break
+    else:
+        raise RuntimeError(f"demixed state: the liquid fraction stayed below 0.5 to t = {sim.time}")
+    from spinodal.engine import by_id
+
+    state = InitialConditions(
+        pos=by_id(sim, "pos"),
+        vel=by_id(sim, "vel"),
+        mass=by_id(sim, "mass"),
+        u=by_id(sim, "u"),
+        box=np.asarray(ic.box, dtype=float),
+        attrs={"state": "demixed", "time": sim.time, "steps": sim.step},
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_initial_conditions(path, state)
+    return state
 
 
 def lattice_ic(n: int, seed: int = 1, rho0: float = 0.5, jitter: float = 0.05) -> InitialConditions:
@@ -110,10 +157,19 @@ def bench(
     ic: InitialConditions | None = None,
     lattice: bool = False,
     tile: int = 1,
+    state: str = "glass",
+    dt_max: float = 5e-3,
+    conduction: str = "rkl2",
 ) -> dict[str, Any]:
     """Measure the engine; returns the JSON-ready record."""
     if physics not in PHYSICS_CHOICES:
         raise ValueError(f"physics: must be one of {sorted(PHYSICS_CHOICES)} (got {physics!r})")
+    if state not in STATES:
+        raise ValueError(f"state: must be one of {STATES} (got {state!r})")
+    if conduction not in ("rkl2", "explicit"):
+        raise ValueError(f"conduction: must be 'rkl2' or 'explicit' (got {conduction!r})")
+    if not dt_max > 0:
+        raise ValueError(f"dt_max: must be > 0 (got {dt_max})")
     if n < 2 or n_ngb < 1 or threads < 1 or steps < 1 or tile < 1:
         raise ValueError("n >= 2, ngb >= 1, threads >= 1, steps >= 1 and tile >= 1 are required")
     if ic is None:
@@ -123,11 +179,20 @@ def bench(
             ic = tiled_glass(n, n_ngb, seed, threads, tile)
         else:
             ic = bench_glass(n, n_ngb, seed, threads)
+        if state == "demixed":
+            kind = "lattice" if lattice else f"tile{tile}" if tile > 1 else "glass"
+            ic = demixed_state(ic, n_ngb, threads, f"N{ic.n}_ngb{n_ngb}_seed{seed}_{kind}")
     choice = PHYSICS_CHOICES[physics]
     params = _engine.Params()
     params.n_ngb = n_ngb
     params.threads = threads
-    params.T0 = 0.8
+    params.T0 = BENCH_T0
+    params.dt_max = dt_max
+    params.conduction_integrator = (
+        _engine.ConductionIntegrator.rkl2
+        if conduction == "rkl2"
+        else _engine.ConductionIntegrator.in_force_pass
+    )
     params.thermostat = (
         _engine.ThermostatKind.none
         if choice.get("thermostat") == "none"
@@ -140,9 +205,11 @@ def bench(
         params.balsara = choice["balsara"]
     rss_before = _peak_rss_bytes()
     sim = _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, params)
-    sim.set_temperature(0.8)  # the quench
+    if state == "glass":
+        sim.set_temperature(BENCH_T0)  # the quench
     sim.advance(2)  # warm up: first steps after the quench, caches, thread pool
     t0 = dict(sim.timers)
+    sim_t0 = sim.time
     start = time.perf_counter()
     cpu_start = time.process_time()
     sim.advance(steps)
@@ -150,6 +217,7 @@ def bench(
     cpu = time.process_time() - cpu_start
     split = {k: (v - t0[k]) for k, v in sim.timers.items()}
     per = steps * ic.n
+    simulated = sim.time - sim_t0
     info = _engine.build_info()
     return {
         "N": int(ic.n),
@@ -157,6 +225,9 @@ def bench(
         "threads": threads,
         "steps": steps,
         "physics": physics,
+        "state": state,
+        "conduction": conduction,
+        "dt_max": dt_max,
         "initial_conditions": (
             "jittered lattice" if lattice else f"glass tiled {tile}³" if tile > 1 else "glass"
         ),
@@ -169,6 +240,13 @@ def bench(
         "peak_rss_growth_bytes_per_particle": round(
             max(_peak_rss_bytes() - rss_before, 0) / ic.n, 1
         ),
+        # Wall seconds per particle per unit of simulated time: what a run costs, fewer
+        # steps counted (RKL2 conduction takes longer steps at a higher cost per step).
+        "us_per_particle_per_unit_time_per_core": round(
+            wall * threads / (ic.n * simulated) * 1e6, 1
+        ),
+        "mean_dt": simulated / steps,
+        "limits": {k: float(v) for k, v in sim.limits.items()},
         "dt": sim.dt,
         "mean_h": float(np.mean(sim.h)),
         "compiler": info["compiler"],

@@ -77,6 +77,9 @@ def _bench(args: argparse.Namespace) -> int:
         seed=args.seed,
         lattice=args.lattice,
         tile=args.tile,
+        state=args.state,
+        dt_max=args.dt_max,
+        conduction=args.conduction,
     )
     print(json.dumps(result))
     return 0
@@ -161,6 +164,22 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=1,
         help="large N: tile³ copies of the cached glass of N / tile³ particles",
+    )
+    b.add_argument(
+        "--state",
+        default="glass",
+        choices=["glass", "demixed"],
+        help="glass: right after the quench; demixed: the quench run on to half the mass "
+        "liquid (made once, cached in results/bench/states)",
+    )
+    b.add_argument(
+        "--dt-max", type=float, default=5e-3, help="largest step (default 5e-3, the study's)"
+    )
+    b.add_argument(
+        "--conduction",
+        default="rkl2",
+        choices=["rkl2", "explicit"],
+        help="conduction integrator (default rkl2)",
     )
     b.add_argument(
         "--physics",

@@ -127,7 +127,8 @@ double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<doubl
     check::near(p.acc.z()[i], a[2], 1e-11 * acc_scale, "acc z vs brute force");
     bf_dudt[i] = dudt;
     if (rkl2) {
-      check::near(cond_rate[i], dudt_cond, 1e-11 * cond_scale,
+      // (The coefficients are stored in single precision: conduction_pairs.hpp.)
+      check::near(cond_rate[i], dudt_cond, 1e-6 * cond_scale,
                   "RKL2 conduction rate vs brute force");
     } else {
       check::near(p.dudt[i], dudt + dudt_cond, 1e-11 * dudt_scale, "du/dt vs brute force");
@@ -136,8 +137,7 @@ double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<doubl
   if (rkl2) {
     // The force pass's du/dt holds the RKL2 change over the first step, divided by it, with
     // the rest of du/dt (the brute force's) as the source (conduction.hpp).
-    stepper.increment(p, sim.grid(), params, sim.dt_next(), p.u.data(), bf_dudt.data(),
-                      cond_du.data());
+    stepper.increment(p, params, sim.dt_next(), p.u.data(), bf_dudt.data(), cond_du.data());
     for (std::size_t i = 0; i < n; ++i)
       check::near(p.dudt[i] - cond_du[i] / sim.dt_next(), bf_dudt[i], 1e-11 * dudt_scale,
                   "du/dt without conduction vs brute force");

@@ -13,6 +13,7 @@ from spinodal import _engine, bench
 @pytest.fixture()
 def cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     monkeypatch.setattr(bench, "GLASS_CACHE", tmp_path / "glasses")
+    monkeypatch.setattr(bench, "STATE_CACHE", tmp_path / "states")
     return tmp_path
 
 
@@ -45,8 +46,28 @@ def test_bench_record(cache: Path) -> None:
     assert rec["N"] == 8 * 216 and rec["initial_conditions"] == "glass tiled 2³"
     assert rec["us_per_particle_step_per_core"] > 0.0
     split = rec["split_us_per_particle_step_wall"]
-    assert set(split) == {"neighbour_search", "density", "forces", "other"}
+    assert set(split) == {"neighbour_search", "density", "forces", "conduction", "other"}
+    assert split["conduction"] > 0.0  # RKL2 is the default
+    assert rec["us_per_particle_per_unit_time_per_core"] > 0.0
     assert sum(split.values()) <= rec["us_per_particle_step_wall"] * 1.05
     assert rec["engine_memory_bytes_per_particle"] > 0.0
     with pytest.raises(ValueError, match="physics"):
         bench.bench(n=216, n_ngb=40, physics="nothing")
+
+
+def test_bench_demixed_state_is_half_liquid(cache: Path) -> None:
+    """--state demixed: the quenched glass run on until half the mass is liquid, cached."""
+    rec = bench.bench(n=512, n_ngb=40, steps=2, state="demixed", conduction="explicit")
+    assert rec["state"] == "demixed" and rec["conduction"] == "explicit"
+    assert rec["split_us_per_particle_step_wall"]["conduction"] == 0.0
+    cached = list((cache / "states").glob("demixed_*.nc"))
+    assert len(cached) == 1
+    from spinodal.io import read_initial_conditions
+
+    state = read_initial_conditions(cached[0])
+    assert state.attrs["time"] > 0.0
+    rho = _densities(state, 40)
+    liquid = np.sum(state.mass[rho > 2.0 / 3.0]) / np.sum(state.mass)
+    assert 0.4 < liquid < 0.9  # measured about 0.5 once the state is made
+    with pytest.raises(ValueError, match="state"):
+        bench.bench(n=216, n_ngb=40, state="boiling")

@@ -21,8 +21,8 @@
 // plain split, hydrodynamics then conduction, is first order, and so is this without the
 // source: tests/python/test_engine_physics.py). With positions and
 // densities fixed, conduction is linear in u, T_i = (u_i + a rho_i)/k_b (eq. 13), and its
-// pair coefficients do not change between stages: they are computed once per step (one
-// pair pass) and every stage is a cheap sweep over the stored pairs.
+// pair coefficients do not change between stages: the force pass records them
+// (conduction_pairs.hpp), and every stage is a cheap sweep over the stored pairs.
 #pragma once
 
 #include <cstddef>
@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "spinodal/cell_grid.hpp"
+#include "spinodal/conduction_pairs.hpp"
 #include "spinodal/params.hpp"
 #include "spinodal/particles.hpp"
 
@@ -44,33 +45,26 @@ double rkl2_max_step(double dt_explicit, int stages);
 class ConductionStepper {
  public:
   // The part du of the change of the internal energies u over dt that conduction makes,
-  // at the present positions, smoothing lengths and densities (p.rho, p.h, cell order of
-  // `grid`), with the rest of du/dt held at `source`: du = Y(dt) - u - dt source for
-  // dY/dt = conduction(Y) + source, Y(0) = u. The source carries the coupling of the two
-  // to second order. In as many stages as the explicit limit at the present h needs.
-  // Returns the number of stages taken (0, and du untouched, when conduction is off).
-  int increment(const Particles& p, const CellGrid& grid, const Params& params, double dt,
-                const double* u, const double* source, double* du);
+  // at the present positions, smoothing lengths and densities, from the pairs recorded by
+  // this step's force pass (pairs()) or by build_pairs, with the rest of du/dt held at
+  // `source`: du = Y(dt) - u - dt source for dY/dt = conduction(Y) + source, Y(0) = u.
+  // The source carries the coupling of the two to second order. In as many stages as the
+  // explicit limit at the present h needs. Returns the number of stages taken (0, and du
+  // untouched, when conduction is off).
+  int increment(const Particles& p, const Params& params, double dt, const double* u,
+                const double* source, double* du);
 
-  // du/dt of conduction for internal energies u at the stored pairs (after advance, or
-  // build_pairs): used by the tests against the in-loop term.
+  // du/dt of conduction for internal energies u at the stored pairs.
   void rate(const Particles& p, const Params& params, const double* u, double* dudt);
+  // The pairs from a pass of their own (the force pass records them otherwise).
   void build_pairs(const Particles& p, const CellGrid& grid, const Params& params);
+  ConductionPairs& pairs() { return pairs_; }
 
-  std::size_t pair_count() const;
+  std::size_t pair_count() const { return pairs_.pair_count(); }
   std::size_t memory_bytes() const;
 
  private:
-  // Every interacting pair once, as (i, j, c_ij) with
-  //   c_ij = (kappa_i + kappa_j) Fbar_ij / (rho_i rho_j)  (<= 0),
-  // so that du_i/dt += m_j c_ij (T_i - T_j) and du_j/dt += m_i c_ij (T_j - T_i) (eq. 9,
-  // pair_physics.hpp's conduction_term). One list per thread (its cells of the static
-  // schedule), so that building and sweeping need no atomics.
-  struct PairList {
-    std::vector<std::uint32_t> i, j;
-    std::vector<double> c;
-  };
-  std::vector<PairList> pairs_;
+  ConductionPairs pairs_;
   std::vector<double> temperature_, sums_;              // T of a stage; per-thread sums
   std::vector<double> y0_, y_prev_, y_prev2_, l0_, l_;  // RKL2 stages
 };

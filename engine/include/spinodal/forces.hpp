@@ -8,13 +8,17 @@
 #pragma once
 
 #include "spinodal/cell_grid.hpp"
+#include "spinodal/conduction_pairs.hpp"
 #include "spinodal/params.hpp"
 #include "spinodal/particles.hpp"
 
 namespace spinodal {
 
 // Uses p.pos, p.vel_pred, p.rho, p.h, p.f, p.P, p.T, p.c, p.mass. Writes p.acc, p.dudt and
-// p.vsig (largest pair signal speed, for the Courant condition).
-void compute_forces(Particles& p, const CellGrid& grid, const Params& params);
+// p.vsig (largest pair signal speed, for the Courant condition). Given `record`, conduction
+// is left out of du/dt and its pair coefficients are recorded there instead, for the RKL2
+// stages (conduction.hpp).
+void compute_forces(Particles& p, const CellGrid& grid, const Params& params,
+                    ConductionPairs* record = nullptr);
 
 }  // namespace spinodal
