@@ -160,8 +160,8 @@ void Simulation::compute_state(double dt) {
   update_thermodynamics(p_, params_, p_.u_pred.data(), time_);
   timers_.density += seconds_since(t0);
   t0 = Clock::now();
-  const bool rkl2 = params_.conduction_integrator == ConductionIntegrator::rkl2;
-  compute_forces(p_, grid_, params_, rkl2 ? &conduction_.pairs() : nullptr);
+  // RKL2 steps: the force pass records the conduction pairs instead (conduction.hpp).
+  compute_forces(p_, grid_, params_, limits_.rkl2 ? &conduction_.pairs() : nullptr);
   for (std::size_t i = 0; i < p_.n; ++i) {
     const double a = p_.acc.x()[i] + p_.acc.y()[i] + p_.acc.z()[i];
     if (!std::isfinite(a))
@@ -170,11 +170,10 @@ void Simulation::compute_state(double dt) {
       throw NumericalFailure(p_.id[i], "du/dt", p_.dudt[i], time_, "non-finite du/dt");
   }
   timers_.forces += seconds_since(t0);
-  if (dt > 0.0) add_conduction_rate(dt);
+  if (dt > 0.0 && limits_.rkl2) add_conduction_rate(dt);
 }
 
 void Simulation::add_conduction_rate(double dt) {
-  if (params_.conduction_integrator != ConductionIntegrator::rkl2) return;
   const auto t0 = Clock::now();
   conduction_du_.resize(p_.n);
   // The hydrodynamic du/dt of this force pass is the source (conduction.hpp).
@@ -235,7 +234,7 @@ void Simulation::step() {
   }
   refresh_derived();
   ++step_;
-  limits_ = next_time_step(p_, params_);
+  limits_ = next_time_step(p_, params_, limits_.rkl2);
   dt_next_ = limits_.dt;
   timers_.other += seconds_since(t0);
 }
@@ -262,21 +261,37 @@ long Simulation::advance_to(double t_end, double max_wall_seconds) {
 void Simulation::prepare_forces() {
   p_.vel_pred.data = p_.vel.data;
   p_.u_pred = p_.u;
+  const bool conduction = params_.physics.conduction && params_.kappa0 > 0.0 &&
+                          params_.conduction_integrator != ConductionIntegrator::in_force_pass;
+  // The conduction pairs are recorded whatever the first step's kind, which is known only
+  // from the limits at this state: its conduction rate is added once they are.
+  limits_.rkl2 = conduction;
   compute_state(0.0);
   limits_ = next_time_step(p_, params_);
-  if (params_.conduction_integrator == ConductionIntegrator::rkl2) {
-    // The conduction rate belongs to the first step, whose length it changes through the
-    // temperature-change limit: once more with the shorter step if it does.
+  if (conduction) {
     std::vector<double> hydro_dudt = p_.dudt;
-    double dt = limits_.dt;
-    add_conduction_rate(dt);
-    limits_ = next_time_step(p_, params_);
-    if (limits_.dt < dt) {
-      dt = limits_.dt;
-      p_.dudt = hydro_dudt;
+    if (!limits_.rkl2) {
+      // An explicit first step: the rate itself, as the force pass would have added it.
+      conduction_du_.resize(p_.n);
+      conduction_.rate(p_, params_, p_.u.data(), conduction_du_.data());
+      for (std::size_t i = 0; i < p_.n; ++i) p_.dudt[i] += conduction_du_[i];
+      limits_ = next_time_step(p_, params_);
+      if (limits_.rkl2) limits_ = next_time_step(p_, params_, false);
+    } else {
+      // The RKL2 rate belongs to the first step, whose length it changes through the
+      // temperature-change limit: once more with the shorter step if it does.
+      double dt = limits_.dt;
       add_conduction_rate(dt);
+      TimeStepLimits with_rate = next_time_step(p_, params_);
+      if (with_rate.dt < dt) {
+        dt = with_rate.dt;
+        p_.dudt = hydro_dudt;
+        add_conduction_rate(dt);
+      }
+      with_rate.dt = dt;  // the step the rate was made for
+      with_rate.rkl2 = true;
+      limits_ = with_rate;
     }
-    limits_.dt = dt;  // the step the rate was made for
   }
   dt_next_ = limits_.dt;
   forces_stale_ = false;

@@ -8,7 +8,7 @@
 
 namespace spinodal {
 
-TimeStepLimits next_time_step(const Particles& p, const Params& params) {
+TimeStepLimits next_time_step(const Particles& p, const Params& params, bool rkl2_before) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   double courant = inf, accel = inf, cond = inf, thermal = inf;
   const bool momentum = params.physics.momentum;
@@ -39,12 +39,23 @@ TimeStepLimits next_time_step(const Particles& p, const Params& params) {
     }
   }
   // RKL2 (conduction.hpp) takes conduction steps up to (s^2 + s - 2)/4 times the explicit
-  // limit in s stages.
-  const double cond_limit = params.conduction_integrator == ConductionIntegrator::rkl2
-                                ? rkl2_max_step(cond, params.conduction_max_stages)
-                                : cond;
-  const double dt = std::min({params.dt_max, courant, accel, cond_limit, thermal});
-  return {dt, courant, accel, cond_limit, thermal, cond};
+  // limit in s stages; `automatic` uses it only where the explicit limit would bind.
+  const double hydro = std::min({params.dt_max, courant, accel, thermal});
+  bool rkl2 = false;
+  switch (params.conduction_integrator) {
+    case ConductionIntegrator::rkl2:
+      rkl2 = conduction;
+      break;
+    case ConductionIntegrator::automatic:
+      rkl2 = conduction && hydro > cond;
+      break;
+    case ConductionIntegrator::in_force_pass:
+      break;
+  }
+  double cond_limit = rkl2 ? rkl2_max_step(cond, params.conduction_max_stages) : cond;
+  if (rkl2 && !rkl2_before) cond_limit = std::min(cond_limit, 2.0 * cond);
+  const double dt = std::min(hydro, cond_limit);
+  return {dt, courant, accel, cond_limit, thermal, cond, rkl2};
 }
 
 }  // namespace spinodal

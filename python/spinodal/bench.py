@@ -32,6 +32,11 @@ from spinodal.io import InitialConditions, read_initial_conditions, write_initia
 GLASS_CACHE = Path("results/bench/glasses")
 STATE_CACHE = Path("results/bench/states")
 STATES = ("glass", "demixed")
+CONDUCTION_INTEGRATORS = {
+    "automatic": _engine.ConductionIntegrator.automatic,
+    "rkl2": _engine.ConductionIntegrator.rkl2,
+    "explicit": _engine.ConductionIntegrator.in_force_pass,
+}
 # The quench of every benchmark: ST to T0 = 0.8 (the study's deepest quench at 0.8).
 BENCH_T0 = 0.8
 
@@ -159,15 +164,17 @@ def bench(
     tile: int = 1,
     state: str = "glass",
     dt_max: float = 5e-3,
-    conduction: str = "rkl2",
+    conduction: str = "automatic",
 ) -> dict[str, Any]:
     """Measure the engine; returns the JSON-ready record."""
     if physics not in PHYSICS_CHOICES:
         raise ValueError(f"physics: must be one of {sorted(PHYSICS_CHOICES)} (got {physics!r})")
     if state not in STATES:
         raise ValueError(f"state: must be one of {STATES} (got {state!r})")
-    if conduction not in ("rkl2", "explicit"):
-        raise ValueError(f"conduction: must be 'rkl2' or 'explicit' (got {conduction!r})")
+    if conduction not in CONDUCTION_INTEGRATORS:
+        raise ValueError(
+            f"conduction: must be one of {sorted(CONDUCTION_INTEGRATORS)} (got {conduction!r})"
+        )
     if not dt_max > 0:
         raise ValueError(f"dt_max: must be > 0 (got {dt_max})")
     if n < 2 or n_ngb < 1 or threads < 1 or steps < 1 or tile < 1:
@@ -188,11 +195,7 @@ def bench(
     params.threads = threads
     params.T0 = BENCH_T0
     params.dt_max = dt_max
-    params.conduction_integrator = (
-        _engine.ConductionIntegrator.rkl2
-        if conduction == "rkl2"
-        else _engine.ConductionIntegrator.in_force_pass
-    )
+    params.conduction_integrator = CONDUCTION_INTEGRATORS[conduction]
     params.thermostat = (
         _engine.ThermostatKind.none
         if choice.get("thermostat") == "none"

@@ -177,9 +177,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     b.add_argument(
         "--conduction",
-        default="rkl2",
-        choices=["rkl2", "explicit"],
-        help="conduction integrator (default rkl2)",
+        default="automatic",
+        choices=["automatic", "rkl2", "explicit"],
+        help="conduction integrator (default automatic: RKL2 where explicit conduction "
+        "would limit the step)",
     )
     b.add_argument(
         "--physics",

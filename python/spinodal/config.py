@@ -142,13 +142,14 @@ class ConductionConfig(_Section):
         "conduction coefficient κ0 in κ_i = κ0 ρ_i; 0 switches conduction off",
         ge=0,
     )
-    integrator: Literal["rkl2", "explicit"] = Field(
-        "rkl2",
+    integrator: Literal["automatic", "rkl2", "explicit"] = Field(
+        "automatic",
         description=(
-            "'rkl2': conduction integrated after each hydrodynamic step by Runge-Kutta-"
-            "Legendre super-steps (Meyer, Balsara & Aslam 2012), so it does not limit the "
-            "step; 'explicit': inside the force pass, dt <= 0.015 h² k_b/κ0 (the paper's "
-            "explicit scheme)"
+            "'rkl2': conduction integrated every step by Runge-Kutta-Legendre super-steps "
+            "(Meyer, Balsara & Aslam 2012), so it does not limit the step; 'explicit': "
+            "inside the force pass, dt <= 0.015 h² k_b/κ0 (the paper's explicit scheme); "
+            "'automatic': RKL2 in the steps where the explicit limit is below the other "
+            "limits, else explicit"
         ),
     )
     max_stages: int = Field(

@@ -31,6 +31,7 @@ _SOUND_SPEEDS = {
 
 
 _CONDUCTION_INTEGRATORS = {
+    "automatic": _engine.ConductionIntegrator.automatic,
     "rkl2": _engine.ConductionIntegrator.rkl2,
     "explicit": _engine.ConductionIntegrator.in_force_pass,
 }

@@ -118,7 +118,8 @@ PYBIND11_MODULE(_engine, m) {
 
   py::enum_<ConductionIntegrator>(m, "ConductionIntegrator")
       .value("in_force_pass", ConductionIntegrator::in_force_pass)
-      .value("rkl2", ConductionIntegrator::rkl2);
+      .value("rkl2", ConductionIntegrator::rkl2)
+      .value("automatic", ConductionIntegrator::automatic);
 
   py::class_<Params>(m, "Params", "Physics and numerics parameters (defaults: the paper's)")
       .def(py::init<>())
@@ -261,6 +262,7 @@ PYBIND11_MODULE(_engine, m) {
                                d["conduction"] = l.conduction;
                                d["conduction_explicit"] = l.conduction_explicit;
                                d["conduction_stages"] = s.conduction_stages();
+                               d["conduction_rkl2"] = l.rkl2;
                                d["temperature"] = l.temperature;
                                return d;
                              })

@@ -42,12 +42,12 @@ def test_tiled_glass_is_the_glass_repeated(cache: Path) -> None:
 
 
 def test_bench_record(cache: Path) -> None:
-    rec = bench.bench(n=8 * 216, n_ngb=40, steps=2, tile=2)
+    rec = bench.bench(n=8 * 216, n_ngb=40, steps=2, tile=2, conduction="rkl2")
     assert rec["N"] == 8 * 216 and rec["initial_conditions"] == "glass tiled 2³"
     assert rec["us_per_particle_step_per_core"] > 0.0
     split = rec["split_us_per_particle_step_wall"]
     assert set(split) == {"neighbour_search", "density", "forces", "conduction", "other"}
-    assert split["conduction"] > 0.0  # RKL2 is the default
+    assert split["conduction"] > 0.0  # the RKL2 stages
     assert rec["us_per_particle_per_unit_time_per_core"] > 0.0
     assert sum(split.values()) <= rec["us_per_particle_step_wall"] * 1.05
     assert rec["engine_memory_bytes_per_particle"] > 0.0

@@ -568,8 +568,9 @@ def test_rkl2_longest_step_is_stable() -> None:
     # With dt_max = 1 the RKL2 step is its own limit, (s^2 + s - 2)/4 = 104.5 times the
     # explicit one at s = max_stages = 20: a stable super-step keeps the temperature a
     # pure sine mode to round-off (an unstable one amplifies the checkerboard mode).
-    sim, k, dT = _conduction_lattice(64, kappa0=0.05, dt_max=1.0)
-    assert sim.params.conduction_integrator == E.ConductionIntegrator.rkl2  # the default
+    sim, k, dT = _conduction_lattice(
+        64, kappa0=0.05, dt_max=1.0, conduction_integrator=E.ConductionIntegrator.rkl2
+    )
     assert sim.dt == sim.limits["conduction"]
     assert sim.dt == pytest.approx(104.5 * sim.limits["conduction_explicit"], rel=1e-12)
     sim.advance(30)
@@ -583,6 +584,23 @@ def test_rkl2_longest_step_is_stable() -> None:
     # 30 steps of 104.5 explicit limits: exp(-kappa0 k^2 t) within the SPH rate's bias.
     t = sim.time
     assert a_sin == pytest.approx(dT * np.exp(-0.05 * k**2 * t), rel=0.03 * 0.05 * k**2 * t)
+
+
+@pytest.mark.parametrize("dt_over_explicit", [0.5, 10.0])
+def test_automatic_conduction_uses_rkl2_only_where_explicit_would_bind(
+    dt_over_explicit: float,
+) -> None:
+    probe, _, _ = _conduction_lattice(64, kappa0=0.05)
+    dt_explicit = 0.015 * probe.h[0] ** 2 / 0.05
+    sim, k, dT = _conduction_lattice(64, kappa0=0.05, dt_max=dt_over_explicit * dt_explicit)
+    assert sim.params.conduction_integrator == E.ConductionIntegrator.automatic  # the default
+    u0 = np.asarray(sim.u).copy()
+    sim.advance(3)
+    rkl2 = dt_over_explicit > 1.0
+    assert sim.limits["conduction_rkl2"] == rkl2
+    assert (sim.limits["conduction_stages"] > 0) == rkl2
+    assert sim.dt == pytest.approx(dt_over_explicit * dt_explicit, rel=1e-9)
+    assert _mode_amplitude(sim, np.asarray(sim.u) - u0, k) < 0.0  # heat flowed downhill
 
 
 # --------------------------------------------------------------- (g) sound speed

@@ -26,7 +26,11 @@ enum class ViscositySoundSpeed {
 // How heat conduction (eqs. 9-10) is integrated in time (conduction.hpp).
 enum class ConductionIntegrator {
   in_force_pass,  // explicit, inside the force pass: dt <= conduction_factor h^2 k_b / kappa0
-  rkl2,           // RKL2 super-steps after each hydrodynamic step: the step is not limited by it
+  rkl2,           // RKL2 super-steps every step: the step is not limited by conduction
+  // Each step the cheaper of the two: RKL2 where the explicit limit is below the other
+  // limits (it then sets the step: dilute, hot or finely resolved scenes), else in the
+  // force pass (RKL2's stages would cost more than they save).
+  automatic,
 };
 
 struct PhysicsSwitches {
@@ -54,7 +58,7 @@ struct Params {
   // fastest decay rate of the SPH conduction operator (about 34-59 kappa0 / h^2 on a
   // lattice, measured) stays below 1.
   double conduction_factor = 0.015;
-  ConductionIntegrator conduction_integrator = ConductionIntegrator::rkl2;
+  ConductionIntegrator conduction_integrator = ConductionIntegrator::automatic;
   // Most RKL2 stages per step: dt <= dt_explicit (s^2 + s - 2)/4 with s this number.
   int conduction_max_stages = 20;
   double acceleration_factor = 0.3;  // dt <= factor * sqrt(h_i / |a_i|)

@@ -16,8 +16,12 @@ struct TimeStepLimits {
   double conduction;           // the conduction limit on the step (RKL2: its max_stages step)
   double temperature;          // min_i temperature_factor T_i / |dT_i/dt|
   double conduction_explicit;  // min_i conduction_factor h_i^2 k_b / kappa0
+  bool rkl2;                   // conduction by RKL2 in the next step (conduction.hpp)
 };
 
-TimeStepLimits next_time_step(const Particles& p, const Params& params);
+// `rkl2_before`: the step just taken had RKL2 conduction (for the switch from explicit
+// conduction to RKL2, whose first step is capped at twice the explicit limit: its opening
+// half kick still uses the explicit rate).
+TimeStepLimits next_time_step(const Particles& p, const Params& params, bool rkl2_before = true);
 
 }  // namespace spinodal
