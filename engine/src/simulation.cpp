@@ -67,6 +67,7 @@ void check_params(const Params& p, const std::array<double, 3>& box, std::size_t
   if (!(p.h_tolerance > 0.0 && p.h_tolerance < 0.1)) fail("h_tolerance must be in (0, 0.1)");
   if (!(p.cell_particles > 0.0)) fail("cell_particles must be > 0");
   if (p.conduction_max_stages < 2) fail("conduction_max_stages must be >= 2");
+  if (!(p.conduction_rkl2_ratio >= 1.0)) fail("conduction_rkl2_ratio must be >= 1");
 }
 
 }  // namespace

@@ -47,7 +47,7 @@ TimeStepLimits next_time_step(const Particles& p, const Params& params, bool rkl
       rkl2 = conduction;
       break;
     case ConductionIntegrator::automatic:
-      rkl2 = conduction && hydro > cond;
+      rkl2 = conduction && hydro > params.conduction_rkl2_ratio * cond;
       break;
     case ConductionIntegrator::in_force_pass:
       break;

@@ -161,6 +161,15 @@ class ConductionConfig(_Section):
             "explicit conduction limit with s this number"
         ),
     )
+    rkl2_ratio: float = Field(
+        1.5,
+        ge=1.0,
+        le=1000.0,
+        description=(
+            "'automatic' takes RKL2 in a step when the other limits allow at least this "
+            "many explicit conduction steps (an RKL2 step costs 25-35 % more)"
+        ),
+    )
 
 
 class ThermostatConfig(_Section):

@@ -49,6 +49,7 @@ def make_params(config: RunConfig) -> _engine.Params:
     p.kappa0 = config.conduction.kappa0
     p.conduction_integrator = _CONDUCTION_INTEGRATORS[config.conduction.integrator]
     p.conduction_max_stages = config.conduction.max_stages
+    p.conduction_rkl2_ratio = config.conduction.rkl2_ratio
     p.thermostat = _KINDS[config.thermostat.kind]
     p.T0 = config.thermostat.T0
     if config.thermostat.kind == "timescale":

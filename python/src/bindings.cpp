@@ -144,6 +144,7 @@ PYBIND11_MODULE(_engine, m) {
       .def_readwrite("conduction_factor", &Params::conduction_factor)
       .def_readwrite("conduction_integrator", &Params::conduction_integrator)
       .def_readwrite("conduction_max_stages", &Params::conduction_max_stages)
+      .def_readwrite("conduction_rkl2_ratio", &Params::conduction_rkl2_ratio)
       .def_readwrite("acceleration_factor", &Params::acceleration_factor)
       .def_readwrite("temperature_factor", &Params::temperature_factor)
       .def_readwrite("h_tolerance", &Params::h_tolerance)

@@ -586,7 +586,7 @@ def test_rkl2_longest_step_is_stable() -> None:
     assert a_sin == pytest.approx(dT * np.exp(-0.05 * k**2 * t), rel=0.03 * 0.05 * k**2 * t)
 
 
-@pytest.mark.parametrize("dt_over_explicit", [0.5, 10.0])
+@pytest.mark.parametrize("dt_over_explicit", [0.5, 1.2, 10.0])
 def test_automatic_conduction_uses_rkl2_only_where_explicit_would_bind(
     dt_over_explicit: float,
 ) -> None:
@@ -596,10 +596,12 @@ def test_automatic_conduction_uses_rkl2_only_where_explicit_would_bind(
     assert sim.params.conduction_integrator == E.ConductionIntegrator.automatic  # the default
     u0 = np.asarray(sim.u).copy()
     sim.advance(3)
-    rkl2 = dt_over_explicit > 1.0
+    rkl2 = dt_over_explicit > sim.params.conduction_rkl2_ratio
     assert sim.limits["conduction_rkl2"] == rkl2
     assert (sim.limits["conduction_stages"] > 0) == rkl2
-    assert sim.dt == pytest.approx(dt_over_explicit * dt_explicit, rel=1e-9)
+    # Between 1 and conduction_rkl2_ratio (1.5) explicit steps are cheaper: dt is their limit.
+    expected = dt_over_explicit if rkl2 or dt_over_explicit <= 1.0 else 1.0
+    assert sim.dt == pytest.approx(expected * dt_explicit, rel=1e-9)
     assert _mode_amplitude(sim, np.asarray(sim.u) - u0, k) < 0.0  # heat flowed downhill
 
 
