@@ -162,12 +162,12 @@ class ConductionConfig(_Section):
         ),
     )
     rkl2_ratio: float = Field(
-        1.5,
+        1.3,
         ge=1.0,
         le=1000.0,
         description=(
             "'automatic' takes RKL2 in a step when the other limits allow at least this "
-            "many explicit conduction steps (an RKL2 step costs 25-35 % more)"
+            "many explicit conduction steps (an RKL2 step costs 26-27 % more at N_ngb = 250)"
         ),
     )
 

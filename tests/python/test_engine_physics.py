@@ -599,7 +599,7 @@ def test_automatic_conduction_uses_rkl2_only_where_explicit_would_bind(
     rkl2 = dt_over_explicit > sim.params.conduction_rkl2_ratio
     assert sim.limits["conduction_rkl2"] == rkl2
     assert (sim.limits["conduction_stages"] > 0) == rkl2
-    # Between 1 and conduction_rkl2_ratio (1.5) explicit steps are cheaper: dt is their limit.
+    # Between 1 and conduction_rkl2_ratio (1.3) explicit steps are cheaper: dt is their limit.
     expected = dt_over_explicit if rkl2 or dt_over_explicit <= 1.0 else 1.0
     assert sim.dt == pytest.approx(expected * dt_explicit, rel=1e-9)
     assert _mode_amplitude(sim, np.asarray(sim.u) - u0, k) < 0.0  # heat flowed downhill

@@ -62,9 +62,9 @@ struct Params {
   // Most RKL2 stages per step: dt <= dt_explicit (s^2 + s - 2)/4 with s this number.
   int conduction_max_stages = 20;
   // `automatic` takes RKL2 when the other limits allow at least this many explicit
-  // conduction steps: an RKL2 step costs 25-35 % more than an explicit one at N_ngb = 250
-  // (engine/bench/README.md), so below about 1.3 it would lose.
-  double conduction_rkl2_ratio = 1.5;
+  // conduction steps: an RKL2 step costs more than an explicit one at N_ngb = 250
+  // (1.26-1.27 x measured, engine/bench/README.md), so below about 1.3 it would lose.
+  double conduction_rkl2_ratio = 1.3;
   double acceleration_factor = 0.3;  // dt <= factor * sqrt(h_i / |a_i|)
   // dt <= factor * T_i / |dT_i/dt| (timestep.cpp); 0 switches the limit off.
   double temperature_factor = 0.3;
