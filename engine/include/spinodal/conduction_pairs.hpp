@@ -67,7 +67,9 @@ struct ConductionPairs {
   static void append_row(List& l, std::uint32_t i, const double* c, const std::uint32_t* j,
                          std::size_t count) {
     if (l.j.size() < l.size + count + 8) {
-      const std::size_t grown = 2 * (l.size + count) + 64;
+      // Geometric growth by 1.25 (not 2): the lists hold most of the engine's memory
+      // (about 125 pairs per particle at N_ngb = 250, 8 bytes each).
+      const std::size_t grown = (l.size + count) + (l.size + count) / 4 + 1024;
       l.j.resize(grown);
       l.c.resize(grown);
     }
