@@ -27,6 +27,18 @@ list(APPEND CMAKE_PREFIX_PATH ${SPINODAL_CMEEL_PREFIXES} ${SPINODAL_PYBIND11_DIR
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
+# MPI (docs/mpi.md): on when an MPI is found (Open MPI from PyPI lives in the virtual
+# environment: its prefix is searched first), else the serial engine alone.
+if(DEFINED ENV{VIRTUAL_ENV} AND NOT DEFINED MPI_HOME)
+  set(MPI_HOME "$ENV{VIRTUAL_ENV}")
+endif()
+find_package(MPI COMPONENTS CXX)
+option(SPINODAL_MPI "One run across MPI ranks (needs MPI)" ${MPI_CXX_FOUND})
+if(SPINODAL_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "SPINODAL_MPI=ON but no MPI was found (set MPI_HOME)")
+endif()
+message(STATUS "spinodal: MPI ${SPINODAL_MPI}")
+
 add_subdirectory(engine)
 
 if(SPINODAL_PYTHON)

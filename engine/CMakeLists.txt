@@ -13,6 +13,17 @@ add_library(spinodal_engine STATIC
 target_include_directories(spinodal_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(spinodal_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
 
+# One run across MPI ranks (docs/mpi.md): the decomposition, halo and distributed step.
+if(SPINODAL_MPI)
+  target_sources(spinodal_engine PRIVATE
+    src/domain.cpp
+    src/halo.cpp
+    src/particle_rows.cpp
+    src/simulation_mpi.cpp)
+  target_link_libraries(spinodal_engine PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(spinodal_engine PUBLIC SPINODAL_MPI)
+endif()
+
 set(SPINODAL_OPT_FLAGS -O3 -fno-math-errno)
 if(SPINODAL_NATIVE)
   list(APPEND SPINODAL_OPT_FLAGS -march=native)

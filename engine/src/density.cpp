@@ -410,7 +410,7 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
 }  // namespace
 
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
-                             bool velocity_gradient) {
+                             bool velocity_gradient, const unsigned char* ghost) {
   // First the sums at the present (predicted) h, pair-symmetric; then a Newton solve,
   // cell by cell, for the particles whose kernel does not yet hold N_ngb masses.
   std::vector<double>& drho_dh = p.scratch_inv_h;  // free until the force pass
@@ -431,7 +431,9 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
 #pragma omp for schedule(dynamic, 4)
     for (int c = 0; c < n_cells; ++c) {
       const std::size_t begin = grid.cell_begin(c), end = grid.cell_end(c);
+      // A ghost (halo.hpp) is solved by its owner: never here.
       auto converged = [&](std::size_t i) {
+        if (ghost != nullptr && ghost[i]) return true;
         const double h = p.h[i], target = n_ngb * p.mass[i];
         return std::abs(k4pi3 * h * h * h * p.rho[i] - target) <= h_tolerance * target;
       };

@@ -73,9 +73,13 @@ void check_params(const Params& p, const std::array<double, 3>& box, std::size_t
 }  // namespace
 
 Simulation::Simulation(std::size_t n, const double* pos, const double* vel, const double* mass,
-                       const double* u, const std::array<double, 3>& box, const Params& params)
-    : params_(params), box_(box) {
+                       const double* u, const std::array<double, 3>& box, const Params& params,
+                       bool distributed)
+    : params_(params), box_(box), n_global_(n) {
   check_params(params, box, n);
+  // RKL2's stages would each need the ghosts' u: across ranks, conduction stays in the
+  // force pass (docs/mpi.md).
+  if (distributed) params_.conduction_integrator = ConductionIntegrator::in_force_pass;
 #ifdef _OPENMP
   if (params.threads > 0) omp_set_num_threads(params.threads);
 #endif
@@ -93,6 +97,10 @@ Simulation::Simulation(std::size_t n, const double* pos, const double* vel, cons
     p_.id[i] = static_cast<std::int64_t>(i);
     if (!(mass[i] > 0.0)) throw std::invalid_argument("mass: every particle mass must be > 0");
     total_mass += mass[i];
+  }
+  if (distributed) {
+    wrap_positions();
+    start_distributed();
   }
   // First guess of h from the mean density; the density pass solves it exactly.
   const double mean_rho = total_mass / (box[0] * box[1] * box[2]);
@@ -123,7 +131,9 @@ void Simulation::wrap_positions() {
 
 void Simulation::sort_into_cells() {
   const double volume = box_[0] * box_[1] * box_[2];
-  const double cell_edge = std::cbrt(params_.cell_particles * volume / static_cast<double>(p_.n));
+  // Across ranks, the cells of the serial run (from all particles): domain.hpp cuts those.
+  const double n_cells_from = static_cast<double>(mpi_ ? n_global_ : p_.n);
+  const double cell_edge = std::cbrt(params_.cell_particles * volume / n_cells_from);
   grid_.build(p_.pos.x(), p_.pos.y(), p_.pos.z(), p_.n, box_, cell_edge, order_);
   permute(p_.pos, order_, scratch_);
   permute(p_.vel, order_, scratch_);
@@ -136,6 +146,7 @@ void Simulation::sort_into_cells() {
 }
 
 void Simulation::compute_state(double dt) {
+  if (mpi_) return compute_state_distributed(dt);
   auto t0 = Clock::now();
   if (!density_valid_) {
     wrap_positions();
@@ -196,7 +207,7 @@ void Simulation::step() {
   auto t0 = Clock::now();
   const double dt = dt_next_;
   const double half = 0.5 * dt;
-  const std::size_t n = p_.n;
+  std::size_t n = p_.n;
   const bool momentum = params_.physics.momentum;
   if (momentum) {
 #pragma omp parallel for schedule(static)
@@ -222,6 +233,7 @@ void Simulation::step() {
   compute_state(dt);
 
   t0 = Clock::now();
+  n = p_.n;  // across ranks, particles migrate in compute_state
   if (momentum) {
 #pragma omp parallel for schedule(static)
     for (std::size_t k = 0; k < 3 * n; ++k) p_.vel.data[k] += half * p_.acc.data[k];
@@ -230,12 +242,15 @@ void Simulation::step() {
   for (std::size_t i = 0; i < n; ++i) p_.u[i] += half * p_.dudt[i];
   if (params_.thermostat != ThermostatKind::none) {
     const double before = internal_energy();
-    apply_thermostat(p_, params_, dt);
+    if (mpi_)
+      distributed_thermostat(dt);
+    else
+      apply_thermostat(p_, params_, dt);
     bath_energy_ += internal_energy() - before;
   }
   refresh_derived();
   ++step_;
-  limits_ = next_time_step(p_, params_, limits_.rkl2);
+  limits_ = global_time_step(limits_.rkl2);
   dt_next_ = limits_.dt;
   timers_.other += seconds_since(t0);
 }
@@ -254,9 +269,60 @@ long Simulation::advance_to(double t_end, double max_wall_seconds) {
     if (dt_next_ > remaining) dt_next_ = remaining;
     step();
     ++taken;
-    if (seconds_since(start) > max_wall_seconds) break;
+    // Across ranks every rank must take the same steps: the slowest clock decides.
+    if (any_rank(seconds_since(start) > max_wall_seconds)) break;
   }
   return taken;
+}
+
+bool Simulation::any_rank(bool flag) const {
+  double v = flag ? 1.0 : 0.0;
+  reduce_sum(&v, 1);
+  return v > 0.0;
+}
+
+void Simulation::set_field_by_id(const std::string& field, const double* values) {
+  Vec3Array* vec = nullptr;
+  std::vector<double>* scalar = nullptr;
+  if (field == "pos")
+    vec = &p_.pos;
+  else if (field == "vel")
+    vec = &p_.vel;
+  else if (field == "acc")
+    vec = &p_.acc;
+  else if (field == "u")
+    scalar = &p_.u;
+  else if (field == "h")
+    scalar = &p_.h;
+  else if (field == "rho")
+    scalar = &p_.rho;
+  else if (field == "f")
+    scalar = &p_.f;
+  else if (field == "P")
+    scalar = &p_.P;
+  else if (field == "T")
+    scalar = &p_.T;
+  else if (field == "c")
+    scalar = &p_.c;
+  else if (field == "dudt")
+    scalar = &p_.dudt;
+  else if (field == "vsig")
+    scalar = &p_.vsig;
+  else if (field == "drho_dt")
+    scalar = &p_.drho_dt;
+  else
+    throw std::invalid_argument("set_field_by_id: unknown or fixed field '" + field + "'");
+  for (std::size_t i = 0; i < p_.n; ++i) {
+    const auto k = static_cast<std::size_t>(p_.id[i]);
+    if (vec) {
+      vec->x()[i] = values[3 * k];
+      vec->y()[i] = values[3 * k + 1];
+      vec->z()[i] = values[3 * k + 2];
+    } else {
+      (*scalar)[i] = values[k];
+    }
+  }
+  if (vec == &p_.pos) wrap_positions();
 }
 
 void Simulation::prepare_forces() {
@@ -268,7 +334,7 @@ void Simulation::prepare_forces() {
   // from the limits at this state: its conduction rate is added once they are.
   limits_.rkl2 = conduction;
   compute_state(0.0);
-  limits_ = next_time_step(p_, params_);
+  limits_ = global_time_step();
   if (conduction) {
     std::vector<double> hydro_dudt = p_.dudt;
     if (!limits_.rkl2) {
@@ -334,7 +400,7 @@ void Simulation::restore(double time, long step, double dt_next, double bath_ene
   dt_next_ = dt_next;
   forces_stale_ = false;
   density_valid_ = false;
-  limits_ = next_time_step(p_, params_);
+  limits_ = global_time_step();
   dt_next_ = dt_next;
 }
 
@@ -370,22 +436,76 @@ std::size_t Simulation::memory_bytes() const {
 double Simulation::kinetic_energy() const {
   const auto n = static_cast<Eigen::Index>(p_.n);
   const ArrayMap m(p_.mass.data(), n), vx(p_.vel.x(), n), vy(p_.vel.y(), n), vz(p_.vel.z(), n);
-  return 0.5 * (m * (vx.square() + vy.square() + vz.square())).sum();
+  double e = 0.5 * (m * (vx.square() + vy.square() + vz.square())).sum();
+  reduce_sum(&e, 1);
+  return e;
 }
 
 double Simulation::internal_energy() const {
   const auto n = static_cast<Eigen::Index>(p_.n);
-  return (ArrayMap(p_.mass.data(), n) * ArrayMap(p_.u.data(), n)).sum();
+  double e = (ArrayMap(p_.mass.data(), n) * ArrayMap(p_.u.data(), n)).sum();
+  reduce_sum(&e, 1);
+  return e;
 }
 
 std::array<double, 3> Simulation::momentum() const {
   const auto n = static_cast<Eigen::Index>(p_.n);
   const ArrayMap m(p_.mass.data(), n);
-  return {(m * ArrayMap(p_.vel.x(), n)).sum(), (m * ArrayMap(p_.vel.y(), n)).sum(),
-          (m * ArrayMap(p_.vel.z(), n)).sum()};
+  std::array<double, 3> P = {(m * ArrayMap(p_.vel.x(), n)).sum(),
+                             (m * ArrayMap(p_.vel.y(), n)).sum(),
+                             (m * ArrayMap(p_.vel.z(), n)).sum()};
+  reduce_sum(P.data(), 3);
+  return P;
 }
 
-double Simulation::mean_temperature() const { return spinodal::mean_temperature(p_, params_.eos); }
+double Simulation::mean_temperature() const {
+  if (!mpi_) return spinodal::mean_temperature(p_, params_.eos);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < p_.n; ++i) sum += params_.eos.temperature(p_.rho[i], p_.u[i]);
+  reduce_sum(&sum, 1);
+  return sum / static_cast<double>(n_global_);
+}
+
+void Simulation::distributed_thermostat(double dt) {
+  // apply_thermostat (thermostat.cpp) with the mean over every rank's particles.
+  const VdwEos& eos = params_.eos;
+  const double T_bar = mean_temperature();
+  const double T_new = (params_.thermostat == ThermostatKind::scaling)
+                           ? params_.T0
+                           : (T_bar - params_.T0) * std::exp(-dt / params_.tau) + params_.T0;
+  const double factor = T_new / T_bar;
+  for (std::size_t i = 0; i < p_.n; ++i)
+    p_.u[i] = eos.internal_energy(p_.rho[i], eos.temperature(p_.rho[i], p_.u[i]) * factor);
+}
+
+TimeStepLimits Simulation::global_time_step(bool rkl2_before) const {
+  TimeStepLimits l = next_time_step(p_, params_, rkl2_before);
+  if (!mpi_) return l;
+  // Conduction is in the force pass across ranks (no RKL2): every limit is a minimum.
+  double v[6] = {l.dt,         l.courant,     l.acceleration,
+                 l.conduction, l.temperature, l.conduction_explicit};
+  reduce_min(v, 6);
+  return {v[0], v[1], v[2], v[3], v[4], v[5], false};
+}
+
+#ifndef SPINODAL_MPI
+// A serial build: the members of simulation_mpi.cpp that serial runs reach.
+struct Simulation::Distributed {};
+void Simulation::DistributedDeleter::operator()(Distributed* d) const { delete d; }
+Simulation::~Simulation() = default;
+void Simulation::start_distributed() {
+  throw std::invalid_argument("this engine was built without MPI (SPINODAL_MPI=OFF)");
+}
+void Simulation::compute_state_distributed(double) {}
+void Simulation::reduce_sum(double*, int) const {}
+void Simulation::reduce_min(double*, int) const {}
+int Simulation::ranks() const { return 1; }
+int Simulation::rank() const { return 0; }
+MpiStats Simulation::mpi_stats() const { return {}; }
+std::vector<double> Simulation::gather(const std::string&) const {
+  throw std::logic_error("gather: a serial engine has no ranks");
+}
+#endif
 
 #ifndef SPINODAL_COMPILER
 #define SPINODAL_COMPILER "unknown"

@@ -21,6 +21,7 @@
 
 namespace py = pybind11;
 using spinodal::ConductionIntegrator;
+using spinodal::MpiStats;
 using spinodal::Params;
 using spinodal::Simulation;
 using spinodal::ThermostatKind;
@@ -163,7 +164,8 @@ PYBIND11_MODULE(_engine, m) {
   py::class_<Simulation> sim_class(m, "Simulation");
   sim_class
       .def(py::init([](const py::handle& pos, const py::handle& vel, const py::handle& mass,
-                       const py::handle& u, const py::handle& box, const Params& params) {
+                       const py::handle& u, const py::handle& box, const Params& params,
+                       bool distributed) {
              const CArray p = CArray::ensure(pos);
              if (!p || p.ndim() != 2 || p.shape(1) != 3)
                throw py::value_error("pos: expected shape (N, 3)");
@@ -174,10 +176,13 @@ PYBIND11_MODULE(_engine, m) {
              const CArray b = require_shape(box, 3, 0, "box");
              const std::array<double, 3> L = {b.at(0), b.at(1), b.at(2)};
              py::gil_scoped_release release;
-             return new Simulation(n, p.data(), v.data(), ms.data(), uu.data(), L, params);
+             return new Simulation(n, p.data(), v.data(), ms.data(), uu.data(), L, params,
+                                   distributed);
            }),
            py::arg("pos"), py::arg("vel"), py::arg("mass"), py::arg("u"), py::arg("box"),
-           py::arg("params"))
+           py::arg("params"), py::arg("distributed") = false,
+           "distributed: one run across the ranks of MPI_COMM_WORLD (every rank passes all "
+           "particles; docs/mpi.md).")
       .def(
           "advance",
           [](Simulation& s, long steps) {
@@ -235,6 +240,58 @@ PYBIND11_MODULE(_engine, m) {
             s.set_temperature_by_id(a.data());
           },
           "Set T of every particle (a number, or an array in initial-condition order).")
+      .def_property_readonly("distributed", &Simulation::distributed)
+      .def_property_readonly("ranks", &Simulation::ranks)
+      .def_property_readonly("rank", &Simulation::rank)
+      .def_property_readonly("n_global", &Simulation::n_global,
+                             "Particles of all ranks (n: this rank's)")
+      .def(
+          "gather",
+          [](const Simulation& s, const std::string& field) -> py::object {
+            std::vector<double> all;
+            {
+              py::gil_scoped_release release;
+              all = s.gather(field);
+            }
+            if (s.rank() != 0) return py::none();
+            const bool vec = field == "pos" || field == "vel" || field == "acc";
+            const auto n = static_cast<py::ssize_t>(s.n_global());
+            py::array_t<double> out =
+                vec ? py::array_t<double>({n, py::ssize_t{3}}) : py::array_t<double>({n});
+            std::copy(all.begin(), all.end(), out.mutable_data());
+            return std::move(out);
+          },
+          py::arg("field"),
+          "A field of every rank's particles in id order, on rank 0 (None elsewhere); "
+          "collective.")
+      .def(
+          "set_by_id",
+          [](Simulation& s, const std::string& field, const py::handle& values) {
+            const bool vec = field == "pos" || field == "vel" || field == "acc";
+            const CArray a = require_shape(values, s.n_global(), vec ? 3 : 0, field.c_str());
+            s.set_field_by_id(field, a.data());
+          },
+          py::arg("field"), py::arg("values"),
+          "Set a state array of this rank's particles from one of all particles in id order "
+          "(resuming across ranks; then restore()).")
+      .def(
+          "any_rank", [](const Simulation& s, bool flag) { return s.any_rank(flag); },
+          py::arg("flag"), "True when flag is true on any rank (collective).")
+      .def_property_readonly("mpi_stats",
+                             [](const Simulation& s) {
+                               const MpiStats m = s.mpi_stats();
+                               py::dict d;
+                               d["ranks"] = m.ranks;
+                               d["rank"] = m.rank;
+                               d["ghosts"] = m.ghosts;
+                               d["halo_doubles"] = m.halo_doubles;
+                               d["migrated"] = m.migrated;
+                               d["halo_redone"] = m.halo_redone;
+                               d["rebalances"] = m.rebalances;
+                               d["halo_margin"] = m.halo_margin;
+                               d["imbalance"] = m.imbalance;
+                               return d;
+                             })
       .def(
           "set_velocity",
           [](Simulation& s, const py::handle& v) {
@@ -276,6 +333,7 @@ PYBIND11_MODULE(_engine, m) {
                                d["forces"] = t.forces;
                                d["conduction"] = t.conduction;
                                d["other"] = t.other;
+                               d["communication"] = t.communication;
                                return d;
                              })
       .def_property_readonly(

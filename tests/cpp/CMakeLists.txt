@@ -5,3 +5,18 @@ foreach(name test_kernel test_eos test_brute_force test_cell_grid)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic)
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
+
+# One run across MPI ranks against the serial run, on 1, 2 and 3 ranks (oversubscribed:
+# CI machines may have fewer cores). Open MPI refuses root unless told.
+if(SPINODAL_MPI)
+  add_executable(test_mpi_step test_mpi_step.cpp)
+  target_link_libraries(test_mpi_step PRIVATE spinodal_engine)
+  target_compile_options(test_mpi_step PRIVATE -Wall -Wextra -Wpedantic)
+  foreach(ranks 1 2 3)
+    add_test(NAME test_mpi_step_${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+                     ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_mpi_step> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(test_mpi_step_${ranks} PROPERTIES
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
+  endforeach()
+endif()

@@ -13,6 +13,8 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "spinodal/cell_grid.hpp"
@@ -31,13 +33,38 @@ struct Timers {
   double forces = 0.0;
   double conduction = 0.0;  // RKL2 super-steps (conduction.hpp); 0 when in the force pass
   double other = 0.0;       // kicks, drift, thermostat, time step
+  // MPI (simulation_mpi.cpp): halo selection and exchanges, migration, reductions.
+  double communication = 0.0;
+};
+
+// Counters of a run across MPI ranks (this rank's, unless said otherwise).
+struct MpiStats {
+  int ranks = 1, rank = 0;
+  long ghosts = 0;           // ghosts received, summed over steps
+  long halo_doubles = 0;     // doubles sent in halo exchanges, summed over steps
+  long migrated = 0;         // particles that left this rank
+  long halo_redone = 0;      // halo exchanges redone because an h outgrew the margin
+  long rebalances = 0;       // repartitions of the cells
+  double halo_margin = 0.0;  // the present margin (halo.hpp)
+  double imbalance = 1.0;    // largest owned count over the mean, all ranks (last step)
 };
 
 class Simulation {
  public:
   // Arrays in row-major (N, 3) layout for vectors; positions are wrapped into the box.
+  //
+  // distributed: one run across the ranks of MPI_COMM_WORLD (domain.hpp, halo.hpp; needs
+  // a build with SPINODAL_MPI). Every rank passes all n particles; each keeps those of
+  // its domain, particles keep their index in these arrays as id, and everything by id
+  // below takes arrays of all n. Conduction then runs in the force pass (RKL2's stages
+  // would need a halo exchange each). Reductions (energies, momentum, mean T, the step)
+  // are global; particles() holds this rank's particles only.
   Simulation(std::size_t n, const double* pos, const double* vel, const double* mass,
-             const double* u, const std::array<double, 3>& box, const Params& params);
+             const double* u, const std::array<double, 3>& box, const Params& params,
+             bool distributed = false);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
 
   void step();
   void advance_steps(long n_steps);
@@ -81,7 +108,32 @@ class Simulation {
   std::array<double, 3> momentum() const;
   double mean_temperature() const;
 
+  // MPI: ranks of the run (1 when serial), this rank, the particles of all ranks.
+  bool distributed() const { return mpi_ != nullptr; }
+  int ranks() const;
+  int rank() const;
+  std::size_t n_global() const { return n_global_; }
+  MpiStats mpi_stats() const;
+  // A per-particle field of every rank, on rank 0 in id order (n_global * width values,
+  // vectors as (n, 3) rows); empty on the other ranks. Collective. Fields: pos, vel, acc,
+  // mass, u, h, rho, T, P, c, f, dudt, vsig, drho_dt.
+  std::vector<double> gather(const std::string& field) const;
+  // Sets a state field of this rank's particles from an array of all n_global in id order
+  // (pos, vel, acc, u, h, rho, f, P, T, c, dudt, vsig, drho_dt): a saved state resumed on
+  // any number of ranks, followed by restore().
+  void set_field_by_id(const std::string& field, const double* values);
+  // True when `flag` is true on any rank (collective; the flag itself when serial).
+  bool any_rank(bool flag) const;
+
  private:
+  struct Distributed;        // simulation_mpi.cpp
+  void start_distributed();  // the initial partition; keeps this rank's particles
+  void compute_state_distributed(double dt);
+  void reduce_sum(double* values, int count) const;  // no-ops when serial
+  void reduce_min(double* values, int count) const;
+  TimeStepLimits global_time_step(bool rkl2_before = true) const;
+  void distributed_thermostat(double dt);
+
   void wrap_positions();
   void sort_into_cells();
   // Neighbour search + density + EOS + forces at the predicted state; with RKL2, the
@@ -102,7 +154,7 @@ class Simulation {
   TimeStepLimits limits_{};
   bool density_valid_ = false;  // positions unchanged since the last density pass
   bool forces_stale_ = false;
-  Timers timers_;
+  mutable Timers timers_;  // mutable: the const reductions count their communication time
   DensityStats density_stats_;
   ConductionStepper conduction_;
   std::vector<double> conduction_du_;
@@ -111,6 +163,11 @@ class Simulation {
   std::vector<std::int64_t> order_;
   std::vector<double> scratch_;
   std::vector<std::int64_t> scratch_id_;
+  std::size_t n_global_ = 0;
+  struct DistributedDeleter {
+    void operator()(Distributed* d) const;  // where Distributed is complete
+  };
+  std::unique_ptr<Distributed, DistributedDeleter> mpi_;
 };
 
 // Compiler and flags the engine was built with (for provenance and benchmarks).

@@ -1,0 +1,66 @@
+// The halo of one rank's domain (domain.hpp): ghost copies of the other ranks' particles
+// that can interact with a particle the rank owns, for the density and force passes.
+//
+// A pair (i, j) enters a pass when r_ij < max(h_i, h_j) (the force pass; the density
+// pass needs r_ij < h_i only). Rank s sends its particle j to rank r when j lies within
+// margin * max(H_C, h_j) of a cell C of r, where H_C is the largest predicted h of the
+// particles in C and margin > 1 leaves room for the h solve to grow h. After the solve,
+// every rank checks that no h grew past margin times its prediction (check_reach); when
+// one did, the caller widens the margin and redoes the exchange, so kernels wider than a
+// domain (dilute vapour, h up to the box) work: then every particle becomes a ghost, and
+// the periodic images are handled by the neighbour grid, which spans the whole box.
+//
+// Two exchanges per step: exchange() before the density pass sends positions, predicted
+// velocities, masses, h and predicted u (the ghosts' density-pass sums are discarded);
+// update_after_density() sends h, rho, f, div v and curl v, from which each rank computes
+// the ghosts' P, T, c and Balsara factors itself, for the force pass.
+#pragma once
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "spinodal/domain.hpp"
+#include "spinodal/particles.hpp"
+
+namespace spinodal {
+
+struct HaloStats {
+  long ghosts = 0;        // ghosts received, summed over steps
+  long sent_doubles = 0;  // doubles this rank sent in all exchanges
+  long redone = 0;        // exchanges redone with a wider margin
+  double seconds = 0.0;   // wall time in selection and exchanges
+};
+
+class Halo {
+ public:
+  // Appends the ghosts to p, which must hold the rank's own particles only (collective).
+  void exchange(Particles& p, const Domain& domain, double margin);
+  // After p was permuted (new index k holds old order[k]): where the ghosts and the
+  // particles sent are now.
+  void reorder(const std::vector<std::int64_t>& order);
+  // Ghost flags in the present order (1 = ghost), for the density pass.
+  const std::vector<unsigned char>& ghost_flags() const { return ghost_; }
+  // h, rho, f (and div v, curl v when velocity_gradient) of every ghost from its owner.
+  void update_after_density(Particles& p, const Domain& domain, bool velocity_gradient);
+  // Removes the ghosts, keeping the rank's own particles in their present order.
+  void drop(Particles& p);
+  std::size_t n_owned() const { return n_owned_; }
+  std::size_t n_ghosts() const { return ghost_slot_.size(); }
+  const HaloStats& stats() const { return stats_; }
+  HaloStats& stats() { return stats_; }
+
+ private:
+  std::size_t n_owned_ = 0;
+  std::vector<std::vector<std::size_t>> send_;  // per rank: local indices of particles sent
+  std::vector<std::size_t> ghost_slot_;         // local index of every ghost, in arrival order
+  std::vector<unsigned char> ghost_;
+  HaloStats stats_;
+};
+
+// The largest h_final / h_predicted over every rank's own particles (collective).
+double largest_h_growth(const Particles& p, const std::vector<double>& h_predicted,
+                        const std::vector<unsigned char>& ghost, MPI_Comm comm);
+
+}  // namespace spinodal
