@@ -499,6 +499,8 @@ void Simulation::start_distributed() {
 void Simulation::compute_state_distributed(double) {}
 void Simulation::reduce_sum(double*, int) const {}
 void Simulation::reduce_min(double*, int) const {}
+void finalize_mpi() {}
+void abort_mpi(int) {}
 int Simulation::ranks() const { return 1; }
 int Simulation::rank() const { return 0; }
 MpiStats Simulation::mpi_stats() const { return {}; }

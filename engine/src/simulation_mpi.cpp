@@ -64,6 +64,20 @@ struct Simulation::Distributed {
   std::vector<double> h_predicted;
 };
 
+void finalize_mpi() {
+  int initialized = 0, finalized = 0;
+  MPI_Initialized(&initialized);
+  MPI_Finalized(&finalized);
+  if (initialized && !finalized) MPI_Finalize();
+}
+
+void abort_mpi(int code) {
+  int initialized = 0, finalized = 0;
+  MPI_Initialized(&initialized);
+  MPI_Finalized(&finalized);
+  if (initialized && !finalized) MPI_Abort(MPI_COMM_WORLD, code);
+}
+
 void Simulation::DistributedDeleter::operator()(Distributed* d) const { delete d; }
 Simulation::~Simulation() = default;
 

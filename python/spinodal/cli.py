@@ -61,8 +61,27 @@ def _run(args: argparse.Namespace) -> int:
         return 128 + stop.signum
     except NumericalError as err:
         print(f"[run] failed: {err}", file=sys.stderr)
+        _abort_other_ranks(3)
         return 3
+    except BaseException:
+        _abort_other_ranks(1, traceback=True)
+        raise
     return 0
+
+
+def _abort_other_ranks(code: int, traceback: bool = False) -> None:
+    """Across MPI ranks, a failure on one rank ends the job (spinodal.mpi): the other ranks
+    would otherwise wait for this one forever."""
+    from spinodal import _engine, mpi
+
+    if not mpi.distributed():
+        return
+    if traceback:
+        import traceback as tb
+
+        tb.print_exc()
+    sys.stderr.flush()
+    _engine.abort_mpi(code)
 
 
 def _bench(args: argparse.Namespace) -> int:

@@ -64,13 +64,19 @@ def make_params(config: RunConfig) -> _engine.Params:
     return p
 
 
-def make_simulation(ic: InitialConditions, params: _engine.Params) -> _engine.Simulation:
-    """A simulation of the particles of ``ic`` (densities and forces computed)."""
-    return _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, params)
+def make_simulation(
+    ic: InitialConditions, params: _engine.Params, distributed: bool = False
+) -> _engine.Simulation:
+    """A simulation of the particles of ``ic`` (densities and forces computed); with
+    ``distributed``, one run across the MPI ranks (every rank passes all particles)."""
+    return _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, params, distributed)
 
 
-def by_id(sim: _engine.Simulation, name: str) -> np.ndarray:
-    """A copy of particle array ``name`` in the order of the initial conditions."""
+def by_id(sim: _engine.Simulation, name: str) -> np.ndarray | None:
+    """A copy of particle array ``name`` in the order of the initial conditions; across
+    ranks gathered to rank 0 (None on the others; every rank must call it)."""
+    if sim.distributed:
+        return sim.gather(name)
     values = np.asarray(getattr(sim, name))
     out = np.empty_like(values)
     out[np.asarray(sim.ids)] = values
@@ -84,11 +90,16 @@ STATE_ARRAYS = (
 
 
 def save_state(sim: _engine.Simulation) -> dict[str, np.ndarray | float | int]:
-    """Every array of the engine's state (internal order), and its clock."""
-    state: dict[str, np.ndarray | float | int] = {
-        name: np.array(getattr(sim, name)) for name in STATE_ARRAYS
-    }
-    state["ids"] = np.array(sim.ids)
+    """Every array of the engine's state (internal order), and its clock. Across ranks the
+    arrays are gathered to rank 0 in id order (None on the other ranks)."""
+    if sim.distributed:
+        state: dict[str, np.ndarray | float | int] = {
+            name: sim.gather(name) for name in STATE_ARRAYS
+        }
+        state["ids"] = np.arange(sim.n_global, dtype=np.int64)
+    else:
+        state = {name: np.array(getattr(sim, name)) for name in STATE_ARRAYS}
+        state["ids"] = np.array(sim.ids)
     state["time"] = sim.time
     state["step"] = sim.step
     state["dt_next"] = sim.dt
@@ -97,10 +108,21 @@ def save_state(sim: _engine.Simulation) -> dict[str, np.ndarray | float | int]:
 
 
 def load_state(sim: _engine.Simulation, state: dict[str, np.ndarray]) -> None:
-    """Write a saved state into ``sim`` (same particle count and parameters)."""
-    for name in (*STATE_ARRAYS, "ids"):
-        view = getattr(sim, name)
-        view[...] = state[name]
+    """Write a saved state into ``sim`` (same particle count and parameters). A state
+    saved on any number of ranks resumes on any other (the arrays are matched by id)."""
+    if sim.distributed:
+        ids = np.asarray(state["ids"])
+        for name in STATE_ARRAYS:
+            if name == "mass":  # fixed, and already the particles' own
+                continue
+            values = np.asarray(state[name])
+            in_id_order = np.empty_like(values)
+            in_id_order[ids] = values
+            sim.set_by_id(name, in_id_order)
+    else:
+        for name in (*STATE_ARRAYS, "ids"):
+            view = getattr(sim, name)
+            view[...] = state[name]
     sim.restore(
         float(state["time"]),
         int(state["step"]),

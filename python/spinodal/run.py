@@ -11,6 +11,12 @@ far) is written to ``RUN.nc.checkpoint.npz``. Giving the same command again resu
 it; the resumed run reproduces the uninterrupted one to the bit on the same machine and
 thread count, because the engine's state is restored exactly and the step sequence does
 not depend on where the run was stopped.
+
+Under ``mpirun -n R`` (spinodal.mpi) the run spans the R ranks: every rank runs this
+driver, the engine keeps them in step, fields are gathered to rank 0 in particle-id order,
+and rank 0 alone holds the output's lock and writes the checkpoints and the run file, the
+same file a serial run writes. Checkpoints hold the state in id order and resume on any
+number of ranks (docs/mpi.md).
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from typing import Any, TextIO
 import numpy as np
 import yaml
 
-from spinodal import _engine, analysis, engine, ic_checks, identity, outputs
+from spinodal import _engine, analysis, engine, ic_checks, identity, mpi, outputs
 from spinodal.config import RunConfig, check_against_initial_conditions, load_config
 from spinodal.io import (
     InitialConditions,
@@ -143,6 +149,9 @@ class Run:
         self._stop_signal: int | None = None
         # Start afresh even when a checkpoint exists (it is overwritten by the new run's).
         self.restart = restart
+        # Across MPI ranks: rank 0 writes every file and reports progress.
+        self.distributed = mpi.distributed()
+        self.root = mpi.world_rank() == 0
 
     def _check_initial_conditions(self, source: object) -> None:
         """The checks that need the configuration (spinodal.ic_checks), said on the log."""
@@ -170,6 +179,8 @@ class Run:
         Holds the lock of the output for the whole run (spinodal.outputs): a second
         process given the same output refuses to start.
         """
+        if not self.root:
+            return self._execute()
         with outputs.exclusive_output(self.out):
             outputs.remove_stale_partials(self.out)
             return self._execute()
@@ -179,7 +190,12 @@ class Run:
         # The initial noise (noise.py) is part of the initial state: a resumed run takes
         # its particles from the checkpoint, and only the record is made again.
         ic, self.noise_record = apply_noise(self.ic, self.config)
-        sim = engine.make_simulation(ic, params)
+        sim = engine.make_simulation(ic, params, distributed=self.distributed)
+        if self.distributed and self.root:
+            note = ""
+            if self.config.conduction.integrator != "explicit" and self.config.conduction.kappa0:
+                note = "; conduction in the force pass (no RKL2 across ranks)"
+            print(f"[run] {sim.ranks} MPI ranks{note}", file=self.log, flush=True)
         state = None if self.restart else self._load_checkpoint()
         if state is None:
             if self.config.quench is not None:
@@ -199,7 +215,8 @@ class Run:
             self.snapshots = state["snapshots"]
             next_stop = state["next_stop"]
             wall_before = state["wall"]
-            print(f"[run] resuming {self.out} at t = {sim.time:.6g}", file=self.log, flush=True)
+            if self.root:
+                print(f"[run] resuming {self.out} at t = {sim.time:.6g}", file=self.log, flush=True)
 
         start = time.perf_counter()
         self._t_start = sim.time
@@ -213,20 +230,25 @@ class Run:
                     sim.advance_wall(stop, CHUNK_WALL_S)
                     now = time.perf_counter()
                     wall = wall_before + now - start
-                    if self._stop_signal is not None:
+                    # Across ranks, what one rank decides every rank does (any_rank).
+                    if sim.any_rank(self._stop_signal is not None):
                         self._write_checkpoint(sim, k, wall)
-                        raise RunInterrupted(self._stop_signal, self.checkpoint)
-                    if now - last_progress >= PROGRESS_INTERVAL_S:
+                        raise RunInterrupted(self._stop_signal or signal.SIGTERM, self.checkpoint)
+                    if self.root and now - last_progress >= PROGRESS_INTERVAL_S:
                         self._progress(sim, t_max, wall, now - start)
                         last_progress = now
-                    if now - last_ckpt >= self.config.checkpoint.interval_wall_s:
+                    if sim.any_rank(now - last_ckpt >= self.config.checkpoint.interval_wall_s):
                         self._write_checkpoint(sim, k, wall)
                         last_ckpt = now
                 self._record(sim, stop, wall_before + time.perf_counter() - start)
             wall = wall_before + time.perf_counter() - start
+            if not self.root:
+                return self.out
             try:
                 self._write_run_file(sim, wall)
             except OSError:
+                if self.distributed:  # the other ranks are gone: no state to gather
+                    raise
                 # E.g. a full disk: keep the finished state if it fits, so that the rerun
                 # after space returns only writes the run file; else the last checkpoint
                 # stays as it was (atomic_output).
@@ -244,24 +266,38 @@ class Run:
         return self.out
 
     # ----------------------------------------------------------------------------------
+    def _fields(self, sim: _engine.Simulation, names: tuple[str, ...]) -> dict[str, Any]:
+        """Particle fields for the diagnostics: the views, or across ranks gathered to rank
+        0 (None elsewhere; every rank must call this)."""
+        if not sim.distributed:
+            return {name: getattr(sim, name) for name in names}
+        return {name: sim.gather(name) for name in names}
+
     def _record(self, sim: _engine.Simulation, t: float, wall: float) -> None:
         if np.any(np.isclose(t, self.times, rtol=0, atol=1e-9 * max(1.0, t))):
-            d = analysis.diagnostics(
-                sim.pos, sim.vel, sim.rho, sim.u, sim.T, sim.mass, sim.box,
-                rho_threshold=self.rho_threshold, hist_edges=self.hist_edges,
-            )  # fmt: skip
-            T = np.asarray(sim.T)
-            d["T_min"], d["T_max"] = float(T.min()), float(T.max())
-            d["E_bath"] = sim.bath_energy
-            d["dt"] = sim.dt
-            d["step"] = sim.step
-            for key in _PHYSICS_KEYS:
-                self.diags[key].append(d[key])
-            self.diags["wall_time"].append(wall)
-            self.histograms.append(np.asarray(d["density_histogram"]))
+            f = self._fields(sim, ("pos", "vel", "rho", "u", "T", "mass"))
+            if self.root:
+                self._record_diagnostics(sim, f, wall)
         if np.any(np.isclose(t, self.snapshot_times, rtol=0, atol=1e-9 * max(1.0, t))):
             for key in self.snapshots:
-                self.snapshots[key].append(engine.by_id(sim, key).copy())
+                values = engine.by_id(sim, key)
+                if self.root:
+                    self.snapshots[key].append(np.array(values))
+
+    def _record_diagnostics(self, sim: _engine.Simulation, f: dict[str, Any], wall: float) -> None:
+        d = analysis.diagnostics(
+            f["pos"], f["vel"], f["rho"], f["u"], f["T"], f["mass"], sim.box,
+            rho_threshold=self.rho_threshold, hist_edges=self.hist_edges,
+        )  # fmt: skip
+        T = np.asarray(f["T"])
+        d["T_min"], d["T_max"] = float(T.min()), float(T.max())
+        d["E_bath"] = sim.bath_energy
+        d["dt"] = sim.dt
+        d["step"] = sim.step
+        for key in _PHYSICS_KEYS:
+            self.diags[key].append(d[key])
+        self.diags["wall_time"].append(wall)
+        self.histograms.append(np.asarray(d["density_histogram"]))
 
     def _progress(
         self, sim: _engine.Simulation, t_max: float, wall: float, wall_now: float
@@ -297,7 +333,10 @@ class Run:
     # ----------------------------------------------------------------------------------
     def _write_checkpoint(self, sim: _engine.Simulation, next_stop: int, wall: float) -> None:
         arrays: dict[str, Any] = {}
-        for key, value in engine.save_state(sim).items():
+        state = engine.save_state(sim)  # collective across ranks
+        if not self.root:
+            return
+        for key, value in state.items():
             arrays[f"engine/{key}"] = value
         for key, values in self.diags.items():
             arrays[f"diag/{key}"] = np.asarray(values)
@@ -356,13 +395,14 @@ class Run:
         snapshots: dict[str, np.ndarray] = {}
         if n_snap:
             snapshots = {k: np.asarray(v) for k, v in self.snapshots.items()}
-            snapshots["ids"] = np.arange(sim.n, dtype=np.int64)
+            snapshots["ids"] = np.arange(sim.n_global, dtype=np.int64)
             snapshots["mass"] = np.asarray(self.ic.mass, dtype=np.float64)
         attrs = provenance(
             cfg.to_yaml(),
             identity.engine_identity(),
             wall,
             threads=self.config.threads or int(_engine.build_info()["max_threads"]),
+            ranks=sim.ranks,
         )
         T0 = cfg.quench.T0 if cfg.quench is not None else cfg.thermostat.T0
         if self.noise_record is not None:
@@ -376,7 +416,7 @@ class Run:
                 "T0": float(T0),
                 "tau": _tau_label(cfg),
                 "seed": int(self.ic.attrs.get("seed", -1)),
-                "n_particles": int(sim.n),
+                "n_particles": int(sim.n_global),
                 "n_ngb": int(cfg.sph.n_ngb),
                 "dt_max": float(cfg.time.dt_max),
                 "t_max": float(cfg.time.t_max),

@@ -389,6 +389,11 @@ PYBIND11_MODULE(_engine, m) {
     });
   }
 
+  m.def("finalize_mpi", &spinodal::finalize_mpi,
+        "Finalize MPI if a distributed Simulation started it (registered with atexit).");
+  m.def("abort_mpi", &spinodal::abort_mpi, py::arg("code"),
+        "Abort every rank of the job (after a failure on this one).");
+  py::module_::import("atexit").attr("register")(m.attr("finalize_mpi"));
   m.def("build_info", []() {
     py::dict d;
     d["compiler"] = spinodal::build_compiler();
@@ -402,6 +407,11 @@ PYBIND11_MODULE(_engine, m) {
 #else
     d["openmp"] = "off";
     d["max_threads"] = 1;
+#endif
+#ifdef SPINODAL_MPI
+    d["mpi"] = true;  // one run across MPI ranks (docs/mpi.md)
+#else
+    d["mpi"] = false;
 #endif
     return d;
   });

@@ -170,6 +170,12 @@ class Simulation {
   std::unique_ptr<Distributed, DistributedDeleter> mpi_;
 };
 
+// MPI, if this process started it (a distributed Simulation does): finalize at a clean
+// exit; abort the whole job when one rank fails (the others would wait for it forever).
+// No-ops without SPINODAL_MPI or when MPI was never started.
+void finalize_mpi();
+void abort_mpi(int code);
+
 // Compiler and flags the engine was built with (for provenance and benchmarks).
 const char* build_compiler();
 const char* build_flags();

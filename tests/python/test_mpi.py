@@ -1,0 +1,165 @@
+"""One run across MPI ranks (issue 10, docs/mpi.md), through the command line.
+
+`mpirun -n R spinodal run` must write the run file a serial run writes (diagnostics and
+snapshots at round-off), on 2 and 3 ranks (oversubscribed: the CI machine may have fewer
+cores), and a killed MPI run must resume from its checkpoint on another number of ranks.
+The engine's own comparison, step by step, is the ctest test_mpi_step.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+from spinodal import _engine
+from spinodal.glass import make_glass
+from spinodal.io import write_initial_conditions
+from spinodal.run import checkpoint_path
+
+MPIRUN = shutil.which("mpirun", path=str(Path(sys.executable).parent)) or shutil.which("mpirun")
+pytestmark = pytest.mark.skipif(
+    MPIRUN is None or not _engine.build_info().get("mpi", False),
+    reason="needs mpirun and an engine built with SPINODAL_MPI",
+)
+
+N = 600
+NGB = 50
+# Everything but the wall time, the momentum (zero up to round-off: compared absolutely)
+# and E_bath (a difference of internal energies: compared against E_int).
+EXACT_KEYS = ("step", "N_l", "N_v", "ids", "mass", "density_histogram", "rho_bin_edges")
+
+
+@pytest.fixture(scope="module")
+def glass_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("glass") / "glass.nc"
+    write_initial_conditions(path, make_glass(N, seed=11, n_ngb=NGB, threads=1, sph_rounds=20).ic)
+    return path
+
+
+def _config(tmp_path: Path, **sections: dict) -> Path:
+    cfg = {
+        "sph": {"n_ngb": NGB},
+        "thermostat": {"kind": "timescale", "T0": 0.8, "tau": 0.05},
+        "quench": {"T0": 0.8},
+        "time": {"dt_max": 2e-3, "t_max": 0.1},
+        "output": {"interval": 0.02, "snapshots": [0.04, 0.1]},
+        # Across ranks conduction is in the force pass; the serial run must match it.
+        "conduction": {"integrator": "explicit"},
+        "threads": 1,
+    }
+    cfg.update(sections)
+    path = tmp_path / "cfg.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+def _command(ranks: int, cfg: Path, ic: Path, out: Path) -> list[str]:
+    run = [sys.executable, "-m", "spinodal.cli", "run", str(cfg), "--ic", str(ic)]
+    run += ["--out", str(out)]
+    if ranks == 1:
+        return run
+    return [MPIRUN, "-n", str(ranks), "--oversubscribe", *run]
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    # Open MPI refuses root (containers, CI) unless told; one thread per rank.
+    env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+    return env
+
+
+def _run(ranks: int, cfg: Path, ic: Path, out: Path) -> str:
+    proc = subprocess.run(
+        _command(ranks, cfg, ic, out), capture_output=True, text=True, env=_env(), timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    return proc.stderr
+
+
+def _largest_differences(a: xr.Dataset, b: xr.Dataset) -> dict[str, float]:
+    """Largest difference of every variable relative to its largest |value|, after checking
+    what must be identical."""
+    out = {}
+    for name in a.data_vars:
+        x, y = a[name].values, b[name].values
+        assert x.shape == y.shape, name
+        if name in EXACT_KEYS:
+            np.testing.assert_array_equal(x, y, err_msg=name)
+        elif name == "pos":
+            d = x - y
+            out[name] = float(np.max(np.abs(d - np.round(d))))  # periodic, box 1
+        elif name == "momentum":
+            # Against M |v|_rms = sqrt(2 M E_kin): the scale of what cancels.
+            scale = np.sqrt(2.0 * float(a.mass.values.sum()) * float(a.E_kin.values.max()))
+            out[name] = float(np.max(np.abs(x - y))) / scale
+        elif name == "E_bath":
+            out[name] = float(np.max(np.abs(x - y)) / np.max(np.abs(a.E_int.values)))
+        elif name != "wall_time":
+            np.testing.assert_array_equal(np.isnan(x), np.isnan(y), err_msg=name)
+            if np.isfinite(x).any():
+                d = float(np.nanmax(np.abs(x - y)))
+                scale = float(np.nanmax(np.abs(x)))
+                out[name] = d / scale if scale > 0 else d
+    return out
+
+
+@pytest.mark.parametrize("ranks", [2, 3])
+def test_mpi_run_writes_the_serial_run_file(glass_file: Path, tmp_path: Path, ranks: int) -> None:
+    cfg = _config(tmp_path)
+    serial, dist = tmp_path / "serial.nc", tmp_path / f"mpi{ranks}.nc"
+    _run(1, cfg, glass_file, serial)
+    err = _run(ranks, cfg, glass_file, dist)
+    assert f"{ranks} MPI ranks" in err
+    a, b = xr.open_dataset(serial), xr.open_dataset(dist)
+    assert int(b.attrs["ranks"]) == ranks and int(a.attrs["ranks"]) == 1
+    assert int(b.attrs["n_particles"]) == N
+    diffs = _largest_differences(a, b)
+    worst = max(diffs, key=diffs.get)
+    print(f"{ranks} ranks: largest relative difference {diffs[worst]:.3g} ({worst})")
+    assert diffs[worst] < 1e-10, diffs
+
+
+def test_killed_mpi_run_resumes_on_other_rank_counts(glass_file: Path, tmp_path: Path) -> None:
+    cfg = _config(
+        tmp_path,
+        time={"dt_max": 5e-4, "t_max": 0.4},
+        output={"interval": 0.05, "snapshots": [0.2, 0.4]},
+        checkpoint={"interval_wall_s": 0.3},
+    )
+    ref = tmp_path / "ref.nc"
+    _run(1, cfg, glass_file, ref)
+    results = {}
+    for first, second in ((2, 3), (3, 1)):
+        out = tmp_path / f"killed_{first}_{second}.nc"
+        proc = subprocess.Popen(
+            _command(first, cfg, glass_file, out),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            env=_env(),
+            start_new_session=True,  # its own process group: kill mpirun and every rank
+        )
+        deadline = time.time() + 120
+        while not checkpoint_path(out).exists() and time.time() < deadline:
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=60)
+        assert checkpoint_path(out).exists() and not out.exists()
+        err = _run(second, cfg, glass_file, out)
+        assert "resuming" in err, err
+        assert not checkpoint_path(out).exists()
+        diffs = _largest_differences(xr.open_dataset(ref), xr.open_dataset(out))
+        worst = max(diffs, key=diffs.get)
+        results[(first, second)] = (worst, diffs[worst])
+        # 800 steps of a quench: round-off grows, but stays far below any physical scale.
+        assert diffs[worst] < 1e-8, (first, second, diffs)
+    print("killed on / resumed on: largest relative difference", results)
