@@ -499,6 +499,7 @@ void Simulation::start_distributed() {
 void Simulation::compute_state_distributed(double) {}
 void Simulation::reduce_sum(double*, int) const {}
 void Simulation::reduce_min(double*, int) const {}
+void Simulation::reduce_max(double*, int) const {}
 void finalize_mpi() {}
 void abort_mpi(int) {}
 int Simulation::ranks() const { return 1; }

@@ -91,6 +91,13 @@ void Simulation::start_distributed() {
   keep_particles(p_, keep);
 }
 
+void Simulation::reduce_max(double* values, int count) const {
+  if (!mpi_) return;
+  const auto t0 = Clock::now();
+  MPI_Allreduce(MPI_IN_PLACE, values, count, MPI_DOUBLE, MPI_MAX, mpi_->domain.comm());
+  timers_.communication += seconds_since(t0);
+}
+
 int Simulation::ranks() const { return mpi_ ? mpi_->domain.size() : 1; }
 int Simulation::rank() const { return mpi_ ? mpi_->domain.rank() : 0; }
 

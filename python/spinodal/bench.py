@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from spinodal import _engine
+from spinodal import _engine, bench_mpi, mpi
 from spinodal.io import InitialConditions, read_initial_conditions, write_initial_conditions
 
 GLASS_CACHE = Path("results/bench/glasses")
@@ -152,6 +152,22 @@ def tiled_glass(n: int, n_ngb: int, seed: int, threads: int, tile: int) -> Initi
     )
 
 
+def bench_initial_conditions(
+    n: int, n_ngb: int, seed: int, threads: int, lattice: bool, tile: int, state: str
+) -> InitialConditions:
+    """The benchmark's particles (glasses and demixed states made once, then cached)."""
+    if lattice:
+        ic = lattice_ic(n, seed)
+    elif tile > 1:
+        ic = tiled_glass(n, n_ngb, seed, threads, tile)
+    else:
+        ic = bench_glass(n, n_ngb, seed, threads)
+    if state == "demixed":
+        kind = "lattice" if lattice else f"tile{tile}" if tile > 1 else "glass"
+        ic = demixed_state(ic, n_ngb, threads, f"N{ic.n}_ngb{n_ngb}_seed{seed}_{kind}")
+    return ic
+
+
 def bench(
     n: int = 32768,
     n_ngb: int = 250,
@@ -165,8 +181,13 @@ def bench(
     state: str = "glass",
     dt_max: float = 5e-3,
     conduction: str = "automatic",
-) -> dict[str, Any]:
-    """Measure the engine; returns the JSON-ready record."""
+    ranks: int = 1,
+) -> dict[str, Any] | None:
+    """Measure the engine; returns the JSON-ready record.
+
+    ``ranks`` > 1: this process is one rank of an MPI job of that size (spinodal.bench_mpi
+    starts it); the record, with the communication, halo and imbalance figures, is
+    returned on rank 0 (None on the others)."""
     if physics not in PHYSICS_CHOICES:
         raise ValueError(f"physics: must be one of {sorted(PHYSICS_CHOICES)} (got {physics!r})")
     if state not in STATES:
@@ -179,16 +200,10 @@ def bench(
         raise ValueError(f"dt_max: must be > 0 (got {dt_max})")
     if n < 2 or n_ngb < 1 or threads < 1 or steps < 1 or tile < 1:
         raise ValueError("n >= 2, ngb >= 1, threads >= 1, steps >= 1 and tile >= 1 are required")
+    if ranks > 1 and mpi.world_size() != ranks:
+        raise ValueError(f"ranks: {ranks} needs an MPI job of that size (spinodal bench --ranks)")
     if ic is None:
-        if lattice:
-            ic = lattice_ic(n, seed)
-        elif tile > 1:
-            ic = tiled_glass(n, n_ngb, seed, threads, tile)
-        else:
-            ic = bench_glass(n, n_ngb, seed, threads)
-        if state == "demixed":
-            kind = "lattice" if lattice else f"tile{tile}" if tile > 1 else "glass"
-            ic = demixed_state(ic, n_ngb, threads, f"N{ic.n}_ngb{n_ngb}_seed{seed}_{kind}")
+        ic = bench_initial_conditions(n, n_ngb, seed, threads, lattice, tile, state)
     choice = PHYSICS_CHOICES[physics]
     params = _engine.Params()
     params.n_ngb = n_ngb
@@ -207,25 +222,35 @@ def bench(
         params.viscosity_sound_speed = getattr(_engine.ViscositySoundSpeed, choice["sound_speed"])
         params.balsara = choice["balsara"]
     rss_before = _peak_rss_bytes()
-    sim = _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, params)
+    sim = _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, params, ranks > 1)
     if state == "glass":
         sim.set_temperature(BENCH_T0)  # the quench
     sim.advance(2)  # warm up: first steps after the quench, caches, thread pool
     t0 = dict(sim.timers)
+    stats0 = sim.mpi_stats
     sim_t0 = sim.time
+    sim.any_rank(False)  # across ranks: start together (a barrier)
     start = time.perf_counter()
     cpu_start = time.process_time()
     sim.advance(steps)
+    sim.any_rank(False)
     wall = time.perf_counter() - start
     cpu = time.process_time() - cpu_start
     split = {k: (v - t0[k]) for k, v in sim.timers.items()}
+    if ranks == 1:
+        del split["communication"]  # none in a serial run
     per = steps * ic.n
+    across_ranks = bench_mpi.rank_figures(sim, split, stats0, steps) if ranks > 1 else {}
+    if sim.rank != 0:
+        return None
+    cores = threads * ranks
     simulated = sim.time - sim_t0
     info = _engine.build_info()
     return {
         "N": int(ic.n),
         "N_ngb": n_ngb,
         "threads": threads,
+        "ranks": ranks,
         "steps": steps,
         "physics": physics,
         "state": state,
@@ -236,7 +261,7 @@ def bench(
         ),
         "wall_s": round(wall, 4),
         "cpu_s": round(cpu, 4),
-        "us_per_particle_step_per_core": round(wall * threads / per * 1e6, 3),
+        "us_per_particle_step_per_core": round(wall * cores / per * 1e6, 3),
         "us_per_particle_step_wall": round(wall / per * 1e6, 3),
         "split_us_per_particle_step_wall": {k: round(v / per * 1e6, 3) for k, v in split.items()},
         "engine_memory_bytes_per_particle": round(sim.memory_bytes() / ic.n, 1),
@@ -245,13 +270,12 @@ def bench(
         ),
         # Wall seconds per particle per unit of simulated time: what a run costs, fewer
         # steps counted (RKL2 conduction takes longer steps at a higher cost per step).
-        "us_per_particle_per_unit_time_per_core": round(
-            wall * threads / (ic.n * simulated) * 1e6, 1
-        ),
+        "us_per_particle_per_unit_time_per_core": round(wall * cores / (ic.n * simulated) * 1e6, 1),
         "mean_dt": simulated / steps,
         "limits": {k: float(v) for k, v in sim.limits.items()},
         "dt": sim.dt,
         "mean_h": float(np.mean(sim.h)),
         "compiler": info["compiler"],
         "flags": info["flags"],
+        **across_ranks,
     }

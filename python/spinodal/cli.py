@@ -85,8 +85,17 @@ def _abort_other_ranks(code: int, traceback: bool = False) -> None:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from spinodal.bench import bench
+    from spinodal import bench_mpi, mpi
+    from spinodal.bench import bench, bench_initial_conditions
 
+    if args.ranks < 1:
+        raise ValueError(f"ranks: must be >= 1 (got {args.ranks})")
+    if args.ranks > 1 and not mpi.distributed():
+        # The cached particles first (one writer), then the MPI job (spinodal.bench_mpi).
+        bench_initial_conditions(
+            args.n, args.ngb, args.seed, args.threads, args.lattice, args.tile, args.state
+        )
+        return bench_mpi.launch(args.ranks, args.threads, sys.argv[sys.argv.index("bench") + 1 :])
     result = bench(
         n=args.n,
         n_ngb=args.ngb,
@@ -99,8 +108,10 @@ def _bench(args: argparse.Namespace) -> int:
         state=args.state,
         dt_max=args.dt_max,
         conduction=args.conduction,
+        ranks=args.ranks,
     )
-    print(json.dumps(result))
+    if result is not None:  # rank 0 of an MPI job, or a serial benchmark
+        print(json.dumps(result))
     return 0
 
 
@@ -174,6 +185,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--ngb", type=int, default=250)
     b.add_argument("--threads", type=int, default=1)
     b.add_argument("--steps", type=int, default=20)
+    b.add_argument(
+        "--ranks",
+        type=int,
+        default=1,
+        help="MPI ranks of one run (started with mpirun; docs/mpi.md): adds communication, "
+        "halo volume and imbalance to the record",
+    )
     b.add_argument("--seed", type=int, default=1)
     b.add_argument(
         "--lattice", action="store_true", help="jittered lattice instead of a glass (large N)"

@@ -275,6 +275,22 @@ PYBIND11_MODULE(_engine, m) {
           "Set a state array of this rank's particles from one of all particles in id order "
           "(resuming across ranks; then restore()).")
       .def(
+          "allreduce",
+          [](const Simulation& s, std::vector<double> values, const std::string& op) {
+            const int n = static_cast<int>(values.size());
+            if (op == "sum")
+              s.reduce_sum(values.data(), n);
+            else if (op == "min")
+              s.reduce_min(values.data(), n);
+            else if (op == "max")
+              s.reduce_max(values.data(), n);
+            else
+              throw py::value_error("allreduce: op must be sum, min or max");
+            return values;
+          },
+          py::arg("values"), py::arg("op"),
+          "Sum, min or max of a list of numbers over the ranks (collective).")
+      .def(
           "any_rank", [](const Simulation& s, bool flag) { return s.any_rank(flag); },
           py::arg("flag"), "True when flag is true on any rank (collective).")
       .def_property_readonly("mpi_stats",

@@ -8,6 +8,7 @@ The engine's own comparison, step by step, is the ctest test_mpi_step.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -163,3 +164,19 @@ def test_killed_mpi_run_resumes_on_other_rank_counts(glass_file: Path, tmp_path:
         # 800 steps of a quench: round-off grows, but stays far below any physical scale.
         assert diffs[worst] < 1e-8, (first, second, diffs)
     print("killed on / resumed on: largest relative difference", results)
+
+
+def test_bench_across_ranks_reports_communication_halo_and_imbalance(tmp_path: Path) -> None:
+    cmd = [sys.executable, "-m", "spinodal.cli", "bench", "--n", "1000", "--ngb", "40"]
+    cmd += ["--lattice", "--steps", "3", "--ranks", "2"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=_env(), timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("{")]
+    assert len(lines) == 1, proc.stdout  # rank 0 alone prints the record
+    rec = json.loads(lines[0])
+    assert rec["ranks"] == 2 and rec["N"] == 1000
+    assert rec["us_per_particle_step_per_core"] > 0
+    assert 0 <= rec["communication_s_max"] <= rec["wall_s"]
+    assert rec["imbalance"] >= 1.0 and rec["particle_imbalance"] >= 1.0
+    assert rec["halo_ghosts_per_step"] > 0 and rec["halo_mb_per_step"] > 0
+    assert "communication" in rec["split_us_per_particle_step_wall"]

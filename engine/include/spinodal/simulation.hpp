@@ -124,13 +124,15 @@ class Simulation {
   void set_field_by_id(const std::string& field, const double* values);
   // True when `flag` is true on any rank (collective; the flag itself when serial).
   bool any_rank(bool flag) const;
+  // In-place sum, min or max over the ranks (collective; no-ops when serial).
+  void reduce_sum(double* values, int count) const;
+  void reduce_min(double* values, int count) const;
+  void reduce_max(double* values, int count) const;
 
  private:
   struct Distributed;        // simulation_mpi.cpp
   void start_distributed();  // the initial partition; keeps this rank's particles
   void compute_state_distributed(double dt);
-  void reduce_sum(double* values, int count) const;  // no-ops when serial
-  void reduce_min(double* values, int count) const;
   TimeStepLimits global_time_step(bool rkl2_before = true) const;
   void distributed_thermostat(double dt);
 
