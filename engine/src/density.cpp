@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "spinodal/ghost_cells.hpp"
 #include "spinodal/kernel.hpp"
 #include "spinodal/thread_sums.hpp"
 
@@ -269,7 +270,7 @@ void velocity_gradient_of(Particles& p, const CellGrid& grid, std::size_t i,
 // With kVelocity, also div v and curl v (balsara.hpp), every pair once, in the same pass.
 template <bool kVelocity>
 void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
-                          std::vector<double>& thread_sums) {
+                          std::vector<double>& thread_sums, const GhostCells& ghost_cells) {
   const std::size_t n = p.n;
   const int n_cells = grid.n_cells();
   std::vector<double>& inv_h = p.scratch_pf;  // free until the force pass
@@ -311,6 +312,7 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
     for (int c = 0; c < n_cells; ++c) {
       if (grid.cell_begin(c) == grid.cell_end(c)) continue;
       grid.pair_cells(c, cells);
+      if (!ghost_cells.needed(c, cells)) continue;
       fill_pair_buffer<kVelocity>(p, grid, c, inv_h.data(), cells, b);
       const std::size_t nb = b.x.size();
       const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
@@ -414,10 +416,11 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
   // First the sums at the present (predicted) h, pair-symmetric; then a Newton solve,
   // cell by cell, for the particles whose kernel does not yet hold N_ngb masses.
   std::vector<double>& drho_dh = p.scratch_inv_h;  // free until the force pass
+  const GhostCells ghost_cells(grid, ghost);
   if (velocity_gradient)
-    density_at_present_h<true>(p, grid, drho_dh, p.scratch_thread_sums);
+    density_at_present_h<true>(p, grid, drho_dh, p.scratch_thread_sums, ghost_cells);
   else
-    density_at_present_h<false>(p, grid, drho_dh, p.scratch_thread_sums);
+    density_at_present_h<false>(p, grid, drho_dh, p.scratch_thread_sums, ghost_cells);
   constexpr double k4pi3 = 4.0 * kPi / 3.0;
   long iterations = static_cast<long>(p.n), wide = 0;
   long too_wide = -1;  // a particle whose h would exceed the box

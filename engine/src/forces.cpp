@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "spinodal/ghost_cells.hpp"
 #include "spinodal/kernel.hpp"
 #include "spinodal/pair_physics.hpp"
 #include "spinodal/thread_sums.hpp"
@@ -186,7 +187,8 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
 }
 
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
-void force_loop(Particles& p, const CellGrid& grid, const Params& params, ConductionPairs* record) {
+void force_loop(Particles& p, const CellGrid& grid, const Params& params, ConductionPairs* record,
+                const GhostCells& ghost_cells) {
   const int n_cells = grid.n_cells();
   const std::size_t n = p.n;
   // Per-particle factors once per pass, not once per pair: f P / rho^2 and 1/h.
@@ -234,6 +236,7 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params, Conduc
     for (int cell = 0; cell < n_cells; ++cell) {
       if (grid.cell_begin(cell) == grid.cell_end(cell)) continue;
       grid.pair_cells(cell, cells);
+      if (!ghost_cells.needed(cell, cells)) continue;
       fill_buffer(p, grid, cell, cells, pf, inv_h, b);
       cell_pairs<kMomentum, kViscosity, kConduction, kRecord>(p, cell, grid, params, pf, inv_h, b,
                                                               out, own_record);
@@ -260,7 +263,8 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params, Conduc
 }  // namespace
 
 void compute_forces(Particles& p, const CellGrid& grid, const Params& params,
-                    ConductionPairs* record) {
+                    ConductionPairs* record, const unsigned char* ghost) {
+  const GhostCells g(grid, ghost);
   const bool mom = params.physics.momentum;
   const bool visc = params.physics.viscosity && params.alpha_visc > 0.0;
   const bool conduction_on = params.physics.conduction && params.kappa0 > 0.0;
@@ -269,15 +273,15 @@ void compute_forces(Particles& p, const CellGrid& grid, const Params& params,
   const bool rec = record != nullptr && conduction_on;
   const bool cond = conduction_on && !rec;
   if (rec) {
-    if (mom && visc) return force_loop<true, true, false, true>(p, grid, params, record);
-    if (mom) return force_loop<true, false, false, true>(p, grid, params, record);
-    return force_loop<false, false, false, true>(p, grid, params, record);
+    if (mom && visc) return force_loop<true, true, false, true>(p, grid, params, record, g);
+    if (mom) return force_loop<true, false, false, true>(p, grid, params, record, g);
+    return force_loop<false, false, false, true>(p, grid, params, record, g);
   }
-  if (mom && visc && cond) return force_loop<true, true, true, false>(p, grid, params, nullptr);
-  if (mom && visc) return force_loop<true, true, false, false>(p, grid, params, nullptr);
-  if (mom && cond) return force_loop<true, false, true, false>(p, grid, params, nullptr);
-  if (mom) return force_loop<true, false, false, false>(p, grid, params, nullptr);
-  if (cond) return force_loop<false, false, true, false>(p, grid, params, nullptr);
+  if (mom && visc && cond) return force_loop<true, true, true, false>(p, grid, params, nullptr, g);
+  if (mom && visc) return force_loop<true, true, false, false>(p, grid, params, nullptr, g);
+  if (mom && cond) return force_loop<true, false, true, false>(p, grid, params, nullptr, g);
+  if (mom) return force_loop<true, false, false, false>(p, grid, params, nullptr, g);
+  if (cond) return force_loop<false, false, true, false>(p, grid, params, nullptr, g);
   // Nothing acts: frozen particles without conduction.
   std::fill(p.acc.data.begin(), p.acc.data.end(), 0.0);
   std::fill(p.dudt.begin(), p.dudt.end(), 0.0);

@@ -174,7 +174,7 @@ void Simulation::compute_state_distributed(double dt) {
   update_thermodynamics(p_, params_, p_.u_pred.data(), time_);
   timers_.density += seconds_since(t0) - (halo.stats().seconds - halo_before);
   t0 = Clock::now();
-  compute_forces(p_, grid_, params_, nullptr);
+  compute_forces(p_, grid_, params_, nullptr, halo.ghost_flags().data());
   halo.drop(p_);
   for (std::size_t i = 0; i < p_.n; ++i) {
     const double a = p_.acc.x()[i] + p_.acc.y()[i] + p_.acc.z()[i];
