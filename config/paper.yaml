@@ -34,6 +34,10 @@ threads:
   glass: 8
   run: 8                 # the SLURM profile raises these per rule
 
+mpi:                     # every run an MPI job: ranks x threads cores (docs/mpi.md)
+  ranks: 4
+  launcher: srun --mpi=pmix   # inside the SLURM job; locally e.g. mpirun
+
 accuracy:                # target `accuracy` only (not part of the study)
   budget: small          # full: about 45 + 20 min of two cores
   jobs: 2

@@ -180,3 +180,25 @@ def test_bench_across_ranks_reports_communication_halo_and_imbalance(tmp_path: P
     assert rec["imbalance"] >= 1.0 and rec["particle_imbalance"] >= 1.0
     assert rec["halo_ghosts_per_step"] > 0 and rec["halo_mb_per_step"] > 0
     assert "communication" in rec["split_us_per_particle_step_wall"]
+
+
+def test_tiny_workflow_runs_a_simulation_across_ranks(tmp_path: Path) -> None:
+    """One run of the tiny study through Snakemake with mpi.ranks = 2 (the path the SLURM
+    profile takes, with mpirun as the launcher)."""
+    repo = Path(__file__).resolve().parents[2]
+    config = yaml.safe_load((repo / "config" / "test.yaml").read_text())
+    config["mpi"] = {"ranks": 2, "launcher": "mpirun --oversubscribe"}
+    config["resolution"]["t_max"] = 0.2
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(config))
+    run = "results/runs/N~500/ngb~40/dt~0.005/seed~1/T0~0.6/thermostat~none/tau~inf/run.nc"
+    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(repo / "workflow" / "Snakefile")]
+    cmd += ["--directory", str(tmp_path), "--configfile", str(path), "--cores", "2", run]
+    proc = subprocess.run(
+        cmd, cwd=tmp_path, capture_output=True, text=True, env=_env(), timeout=600
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    ds = xr.open_dataset(tmp_path / run)
+    assert int(ds.attrs["ranks"]) == 2 and int(ds.attrs["n_particles"]) == 500
+    log = tmp_path / run.replace("results/runs", "results/logs/runs").replace(".nc", ".log")
+    assert "2 MPI ranks" in log.read_text()

@@ -36,8 +36,10 @@ rule run:
     params:
         engine=ENGINE_ID,
     threads: config["threads"]["run"]
+    resources:
+        **RUN_MPI_RESOURCES,
     conda:
         "../envs/spinodal.yaml"
     shell:
-        "python -m spinodal.cli run {input.config} --ic {input.glass} --out {output}"
+        RUN_LAUNCH + "python -m spinodal.cli run {input.config} --ic {input.glass} --out {output}"
         " --threads {threads} > {log} 2>&1"

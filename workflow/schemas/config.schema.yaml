@@ -95,6 +95,17 @@ properties:
       glass: {type: integer, minimum: 1, default: 1}
       run: {type: integer, minimum: 1, default: 1}
 
+  mpi:
+    description: >
+      one run across MPI ranks (docs/mpi.md): ranks per simulation, and the launcher that
+      starts them ("-n RANKS" is appended); the SLURM profile sets the launcher to srun
+    type: object
+    additionalProperties: false
+    default: {ranks: 1, launcher: mpirun}
+    properties:
+      ranks: {type: integer, minimum: 1, default: 1}
+      launcher: {type: string, default: mpirun}
+
   accuracy:
     description: >
       the work-precision sweeps and the stability map of the target `accuracy` (not part

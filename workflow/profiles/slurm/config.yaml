@@ -19,7 +19,9 @@ default-resources:
   runtime: 30            # minutes
   mem_mb: 2000
 
-# Threads per job (OpenMP on one node); cpus_per_task follows the threads.
+# Threads per job (OpenMP); cpus_per_task follows the threads. A run is an MPI job when
+# the study config sets mpi.ranks > 1 (config/paper.yaml: 4): --ntasks=ranks, each task
+# --cpus-per-task=threads, started inside the job by mpi.launcher (srun --mpi=pmix).
 set-threads:
   glass: 16
   run: 16
