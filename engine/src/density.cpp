@@ -187,11 +187,14 @@ struct PairBuffer {
 
 template <bool kVelocity>
 void fill_pair_buffer(const Particles& p, const CellGrid& grid, int c, const double* inv_h,
-                      const std::vector<NeighbourCell>& cells, PairBuffer& b) {
+                      const std::vector<NeighbourCell>& cells, const GhostCells& ghost_cells,
+                      PairBuffer& b) {
   b.clear();
   auto h_of = [&](std::size_t j) { return p.h[j]; };
+  const std::size_t begin = grid.cell_begin(c), end = grid.cell_end(c);
   grid.for_each_candidate(c, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(c), h_of,
                           [&](std::size_t j, double xj, double yj, double zj) {
+                            if (!ghost_cells.keeps(c, j, begin, end)) return;
                             b.index.push_back(j);
                             b.x.push_back(xj);
                             b.y.push_back(yj);
@@ -313,7 +316,7 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
       if (grid.cell_begin(c) == grid.cell_end(c)) continue;
       grid.pair_cells(c, cells);
       if (!ghost_cells.needed(c, cells)) continue;
-      fill_pair_buffer<kVelocity>(p, grid, c, inv_h.data(), cells, b);
+      fill_pair_buffer<kVelocity>(p, grid, c, inv_h.data(), cells, ghost_cells, b);
       const std::size_t nb = b.x.size();
       const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
       const double *bm = b.m.data(), *binv_h = b.inv_h.data();

@@ -48,11 +48,13 @@ struct ForceBuffer {
 
 void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
                  const std::vector<NeighbourCell>& cells, const double* pf, const double* inv_h,
-                 ForceBuffer& b) {
+                 const GhostCells& ghost_cells, ForceBuffer& b) {
   b.clear();
   auto h_of = [&](std::size_t j) { return p.h[j]; };
+  const std::size_t begin = grid.cell_begin(cell), end = grid.cell_end(cell);
   grid.for_each_candidate(cell, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(cell), h_of,
                           [&](std::size_t j, double xj, double yj, double zj) {
+                            if (!ghost_cells.keeps(cell, j, begin, end)) return;
                             b.index.push_back(j);
                             b.index32.push_back(static_cast<std::uint32_t>(j));
                             b.x.push_back(xj);
@@ -237,7 +239,7 @@ void force_loop(Particles& p, const CellGrid& grid, const Params& params, Conduc
       if (grid.cell_begin(cell) == grid.cell_end(cell)) continue;
       grid.pair_cells(cell, cells);
       if (!ghost_cells.needed(cell, cells)) continue;
-      fill_buffer(p, grid, cell, cells, pf, inv_h, b);
+      fill_buffer(p, grid, cell, cells, pf, inv_h, ghost_cells, b);
       cell_pairs<kMomentum, kViscosity, kConduction, kRecord>(p, cell, grid, params, pf, inv_h, b,
                                                               out, own_record);
     }

@@ -43,6 +43,7 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
     local_h[cell[i]] = std::max(local_h[cell[i]], p.h[i]);
   }
   MPI_Allreduce(local_h.data(), H.data(), n_cells, MPI_DOUBLE, MPI_MAX, d.comm());
+  const auto t_select = Clock::now();
 
   // Targets of each of this rank's cells, from both sides of a pair: remote cells whose
   // reach margin * H covers the cell, and remote cells within the cell's own reach.
@@ -114,6 +115,7 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
     }
   }
   for (const auto& r : rows) stats_.sent_doubles += static_cast<long>(r.size());
+  stats_.selection_seconds += seconds_since(t_select);
 
   std::vector<int> recv_rows;
   const std::vector<double> recv = exchange_rows(d.comm(), rows, kGhostWidth, recv_rows);

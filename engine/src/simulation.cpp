@@ -205,6 +205,8 @@ void Simulation::refresh_derived() { update_thermodynamics(p_, params_, p_.u.dat
 void Simulation::step() {
   if (forces_stale_) prepare_forces();
   auto t0 = Clock::now();
+  // Reductions across ranks count as communication, not here.
+  double comm0 = timers_.communication;
   const double dt = dt_next_;
   const double half = 0.5 * dt;
   std::size_t n = p_.n;
@@ -227,12 +229,13 @@ void Simulation::step() {
     p_.u[i] += half * p_.dudt[i];
     p_.u_pred[i] = p_.u[i] + half * p_.dudt[i];
   }
-  timers_.other += seconds_since(t0);
+  timers_.other += seconds_since(t0) - (timers_.communication - comm0);
 
   time_ += dt;
   compute_state(dt);
 
   t0 = Clock::now();
+  comm0 = timers_.communication;
   n = p_.n;  // across ranks, particles migrate in compute_state
   if (momentum) {
 #pragma omp parallel for schedule(static)
@@ -252,7 +255,7 @@ void Simulation::step() {
   ++step_;
   limits_ = global_time_step(limits_.rkl2);
   dt_next_ = limits_.dt;
-  timers_.other += seconds_since(t0);
+  timers_.other += seconds_since(t0) - (timers_.communication - comm0);
 }
 
 void Simulation::advance_steps(long n_steps) {

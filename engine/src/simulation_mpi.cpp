@@ -196,6 +196,7 @@ MpiStats Simulation::mpi_stats() const {
   out.halo_doubles = h.sent_doubles;
   out.migrated = mpi_->migrated;
   out.halo_redone = h.redone;
+  out.halo_selection_seconds = h.selection_seconds;
   out.rebalances = mpi_->domain.rebalances();
   out.halo_margin = mpi_->margin;
   out.imbalance = mpi_->imbalance;

@@ -62,6 +62,9 @@ def rank_figures(
         "halo_ghosts_per_particle": round(ghosts_sum / steps / sim.n_global, 4),
         "halo_mb_per_step": round(doubles_sum * 8 / steps / 1e6, 3),
         "halo_redone": int(redone),
+        "halo_selection_s_rank0": round(
+            stats["halo_selection_seconds"] - stats0["halo_selection_seconds"], 4
+        ),
         "migrated_per_step": round(migrated / steps, 1),
         "halo_margin": stats["halo_margin"],
         "oversubscribed": os.environ.get("SPINODAL_BENCH_OVERSUBSCRIBED") == "1",

@@ -303,6 +303,7 @@ PYBIND11_MODULE(_engine, m) {
                                d["halo_doubles"] = m.halo_doubles;
                                d["migrated"] = m.migrated;
                                d["halo_redone"] = m.halo_redone;
+                               d["halo_selection_seconds"] = m.halo_selection_seconds;
                                d["rebalances"] = m.rebalances;
                                d["halo_margin"] = m.halo_margin;
                                d["imbalance"] = m.imbalance;

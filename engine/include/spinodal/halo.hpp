@@ -27,10 +27,11 @@
 namespace spinodal {
 
 struct HaloStats {
-  long ghosts = 0;        // ghosts received, summed over steps
-  long sent_doubles = 0;  // doubles this rank sent in all exchanges
-  long redone = 0;        // exchanges redone with a wider margin
-  double seconds = 0.0;   // wall time in selection and exchanges
+  long ghosts = 0;                 // ghosts received, summed over steps
+  long sent_doubles = 0;           // doubles this rank sent in all exchanges
+  long redone = 0;                 // exchanges redone with a wider margin
+  double seconds = 0.0;            // wall time in selection and exchanges
+  double selection_seconds = 0.0;  // of which choosing the ghosts (no communication)
 };
 
 class Halo {

@@ -40,13 +40,14 @@ struct Timers {
 // Counters of a run across MPI ranks (this rank's, unless said otherwise).
 struct MpiStats {
   int ranks = 1, rank = 0;
-  long ghosts = 0;           // ghosts received, summed over steps
-  long halo_doubles = 0;     // doubles sent in halo exchanges, summed over steps
-  long migrated = 0;         // particles that left this rank
-  long halo_redone = 0;      // halo exchanges redone because an h outgrew the margin
-  long rebalances = 0;       // repartitions of the cells
-  double halo_margin = 0.0;  // the present margin (halo.hpp)
-  double imbalance = 1.0;    // largest owned count over the mean, all ranks (last step)
+  long ghosts = 0;                      // ghosts received, summed over steps
+  long halo_doubles = 0;                // doubles sent in halo exchanges, summed over steps
+  long migrated = 0;                    // particles that left this rank
+  long halo_redone = 0;                 // halo exchanges redone because an h outgrew the margin
+  double halo_selection_seconds = 0.0;  // choosing ghosts (in the communication time)
+  long rebalances = 0;                  // repartitions of the cells
+  double halo_margin = 0.0;             // the present margin (halo.hpp)
+  double imbalance = 1.0;               // largest owned count over the mean, all ranks (last step)
 };
 
 class Simulation {
