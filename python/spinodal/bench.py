@@ -226,17 +226,17 @@ def bench(
     if state == "glass":
         sim.set_temperature(BENCH_T0)  # the quench
     sim.advance(2)  # warm up: first steps after the quench, caches, thread pool
+    sim.any_rank(False)  # across ranks: start together (a barrier)
     t0 = dict(sim.timers)
     stats0 = sim.mpi_stats
     sim_t0 = sim.time
-    sim.any_rank(False)  # across ranks: start together (a barrier)
     start = time.perf_counter()
     cpu_start = time.process_time()
     sim.advance(steps)
-    sim.any_rank(False)
+    split = {k: (v - t0[k]) for k, v in sim.timers.items()}
+    sim.any_rank(False)  # the slowest rank's end
     wall = time.perf_counter() - start
     cpu = time.process_time() - cpu_start
-    split = {k: (v - t0[k]) for k, v in sim.timers.items()}
     if ranks == 1:
         del split["communication"]  # none in a serial run
     per = steps * ic.n

@@ -176,7 +176,8 @@ def test_bench_across_ranks_reports_communication_halo_and_imbalance(tmp_path: P
     rec = json.loads(lines[0])
     assert rec["ranks"] == 2 and rec["N"] == 1000
     assert rec["us_per_particle_step_per_core"] > 0
-    assert 0 <= rec["communication_s_max"] <= rec["wall_s"]
+    # (each rank's own clock: the ranks leave the starting barrier microseconds apart)
+    assert 0 <= rec["communication_s_max"] <= 1.01 * rec["wall_s"] + 1e-3
     assert rec["imbalance"] >= 1.0 and rec["particle_imbalance"] >= 1.0
     assert rec["halo_ghosts_per_step"] > 0 and rec["halo_mb_per_step"] > 0
     assert "communication" in rec["split_us_per_particle_step_wall"]
