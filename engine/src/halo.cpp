@@ -27,6 +27,31 @@ struct Target {
 
 constexpr int kGhostWidth = 10;  // pos, vel_pred, mass, h, u_pred, id
 
+// The cells within `radius` (in whole cells, periodic) of a cell of this rank (mine) or of
+// another rank (!mine): a box dilation of the owner mask, one axis at a time.
+std::vector<unsigned char> near_cells(const Domain& d, bool mine, double radius) {
+  const auto& nc = d.cells_per_side();
+  const auto& cs = d.cell_size();
+  std::vector<unsigned char> mask(d.n_cells());
+  for (int c = 0; c < d.n_cells(); ++c) mask[c] = (d.owner_of_cell(c) == d.rank()) == mine;
+  const int stride[3] = {nc[1] * nc[2], nc[2], 1};
+  for (int a = 0; a < 3; ++a) {
+    const int k = std::min(nc[a], static_cast<int>(std::ceil(radius / cs[a])));
+    if (k == 0) continue;
+    std::vector<unsigned char> out(mask.size(), 0);
+    for (int c = 0; c < d.n_cells(); ++c) {
+      if (!mask[c]) continue;
+      const int i = (c / stride[a]) % nc[a];
+      for (int o = -k; o <= k; ++o) {
+        const int j = ((i + o) % nc[a] + nc[a]) % nc[a];
+        out[c + (j - i) * stride[a]] = 1;
+      }
+    }
+    mask.swap(out);
+  }
+  return mask;
+}
+
 }  // namespace
 
 void Halo::exchange(Particles& p, const Domain& d, double margin) {
@@ -51,7 +76,14 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
   auto coords = [&](int c) {
     return std::array<int, 3>{c / (nc[1] * nc[2]), (c / nc[2]) % nc[1], c % nc[2]};
   };
-  auto wrap = [&](int v, int d_) { return ((v % nc[d_]) + nc[d_]) % nc[d_]; };
+  auto wrap = [&](int v, int d_) {
+    // One period off is the common case (no division); wider kernels take the modulo.
+    const int n = nc[d_];
+    if (v >= 0 && v < n) return v;
+    if (v < 0 && v >= -n) return v + n;
+    if (v >= n && v < 2 * n) return v - n;
+    return ((v % n) + n) % n;
+  };
   auto visit_offsets = [&](int c, double radius, auto&& f) {
     const auto ic = coords(c);
     int k[3];
@@ -68,9 +100,17 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
           f(other, ic, raw);
         }
   };
+  // Only cells within reach of the other side's cells can have targets: a cell of one
+  // side farther than the widest reach from every cell of the other side is skipped
+  // (most of a domain's interior, and of the remote cells).
+  double H_max = 0.0;
+  for (double v : H) H_max = std::max(H_max, v);
+  const std::vector<unsigned char> near_mine = near_cells(d, true, margin * H_max);
+  const std::vector<unsigned char> near_remote = near_cells(d, false, margin * H_max);
   for (int c = 0; c < n_cells; ++c) {
     if (H[c] == 0.0) continue;  // empty
     const int owner = d.owner_of_cell(c);
+    if (owner != me ? !near_mine[c] : !near_remote[c]) continue;
     if (owner != me) {
       // Remote cell c reaches margin * H[c]: my cells there must send to its owner.
       visit_offsets(c, margin * H[c], [&](int mine, const std::array<int, 3>& ic, const int* raw) {
@@ -81,10 +121,12 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
         targets[mine].push_back(t);
       });
     } else if (local_h[c] > 0.0) {
-      // My cell c reaches margin * (its particles' h): remote cells there.
+      // My cell c reaches margin * (its particles' h): remote cells there. Those whose own
+      // reach is at least c's already have c among their targets above, with a reach that
+      // covers every particle of c: only the narrower ones are added here.
       visit_offsets(c, margin * H[c], [&](int other, const std::array<int, 3>&, const int* raw) {
         const int r = d.owner_of_cell(other);
-        if (r == me || H[other] == 0.0) return;
+        if (r == me || H[other] == 0.0 || H[other] >= H[c]) return;
         Target t{r, {raw[0] * cs[0], raw[1] * cs[1], raw[2] * cs[2]}, 0.0};
         targets[c].push_back(t);
       });

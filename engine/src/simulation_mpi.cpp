@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <stdexcept>
 
 #include "spinodal/domain.hpp"
@@ -33,6 +34,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// CPU seconds of this process: the work of the passes, whatever else shares the cores
+// (wall time on a busy machine is not).
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 // Halo margin: room for h to grow in one solve (the prediction from continuity is
@@ -135,15 +144,19 @@ void Simulation::compute_state_distributed(double dt) {
     const double halo_before = halo.stats().seconds;
     t0 = Clock::now();
     halo.exchange(p_, d, m.margin);
+    double cpu0 = cpu_seconds();
     sort_into_cells();
+    timers_.compute_cpu += cpu_seconds() - cpu0;
     halo.reorder(order_);
     grid_.update_cell_hmax(p_.h.data());
     timers_.neighbour_search += seconds_since(t0) - (halo.stats().seconds - halo_before);
     timers_.communication += halo.stats().seconds - halo_before;
     t0 = Clock::now();
     m.h_predicted = p_.h;
+    cpu0 = cpu_seconds();
     s = compute_density(p_, grid_, params_.n_ngb, params_.h_tolerance, velocity_gradient,
                         halo.ghost_flags().data());
+    timers_.compute_cpu += cpu_seconds() - cpu0;
     timers_.density += seconds_since(t0);
     t0 = Clock::now();
     growth = largest_h_growth(p_, m.h_predicted, halo.ghost_flags(), d.comm());
@@ -174,7 +187,9 @@ void Simulation::compute_state_distributed(double dt) {
   update_thermodynamics(p_, params_, p_.u_pred.data(), time_);
   timers_.density += seconds_since(t0) - (halo.stats().seconds - halo_before);
   t0 = Clock::now();
+  const double cpu0 = cpu_seconds();
   compute_forces(p_, grid_, params_, nullptr, halo.ghost_flags().data());
+  timers_.compute_cpu += cpu_seconds() - cpu0;
   halo.drop(p_);
   for (std::size_t i = 0; i < p_.n; ++i) {
     const double a = p_.acc.x()[i] + p_.acc.y()[i] + p_.acc.z()[i];

@@ -239,8 +239,9 @@ def bench(
     cpu = time.process_time() - cpu_start
     if ranks == 1:
         del split["communication"]  # none in a serial run
+    cpu_split = split.pop("compute_cpu")  # CPU seconds, not a part of the wall time
     per = steps * ic.n
-    across_ranks = bench_mpi.rank_figures(sim, split, stats0, steps) if ranks > 1 else {}
+    across_ranks = bench_mpi.rank_figures(sim, split, cpu_split, stats0, steps) if ranks > 1 else {}
     if sim.rank != 0:
         return None
     cores = threads * ranks

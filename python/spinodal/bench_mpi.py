@@ -31,16 +31,23 @@ _COMPUTE = ("neighbour_search", "density", "forces", "conduction")
 
 
 def rank_figures(
-    sim: _engine.Simulation, split: dict[str, float], stats0: dict[str, Any], steps: int
+    sim: _engine.Simulation,
+    split: dict[str, float],
+    compute_cpu: float,
+    stats0: dict[str, Any],
+    steps: int,
 ) -> dict[str, Any]:
     """The figures across ranks for the record (collective; meaningful on rank 0)."""
     stats = sim.mpi_stats
     compute = sum(split[k] for k in _COMPUTE)
     ghosts = stats["ghosts"] - stats0["ghosts"]
     doubles = stats["halo_doubles"] - stats0["halo_doubles"]
-    [compute_max, comm_max, n_max] = sim.allreduce([compute, split["communication"], sim.n], "max")
-    [compute_sum, comm_sum, ghosts_sum, doubles_sum, redone, migrated] = sim.allreduce(
+    [compute_max, comm_max, n_max, cpu_max] = sim.allreduce(
+        [compute, split["communication"], sim.n, compute_cpu], "max"
+    )
+    [cpu_sum, compute_sum, comm_sum, ghosts_sum, doubles_sum, redone, migrated] = sim.allreduce(
         [
+            compute_cpu,
             compute,
             split["communication"],
             ghosts,
@@ -56,6 +63,10 @@ def rank_figures(
         "communication_s_mean": round(comm_sum / ranks, 4),
         "compute_s_max": round(compute_max, 4),
         "compute_s_mean": round(compute_sum / ranks, 4),
+        # CPU seconds of the sort and pair passes: the work, also on a busy machine (the
+        # serial record's cpu_s is the whole step's).
+        "compute_cpu_s_max": round(cpu_max, 4),
+        "compute_cpu_s_sum": round(cpu_sum, 4),
         "imbalance": round(compute_max / (compute_sum / ranks), 4) if compute_sum > 0 else 1.0,
         "particle_imbalance": round(n_max / (sim.n_global / ranks), 4),
         "halo_ghosts_per_step": round(ghosts_sum / steps, 1),

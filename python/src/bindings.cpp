@@ -351,6 +351,7 @@ PYBIND11_MODULE(_engine, m) {
                                d["conduction"] = t.conduction;
                                d["other"] = t.other;
                                d["communication"] = t.communication;
+                               d["compute_cpu"] = t.compute_cpu;
                                return d;
                              })
       .def_property_readonly(

@@ -35,6 +35,8 @@ struct Timers {
   double other = 0.0;       // kicks, drift, thermostat, time step
   // MPI (simulation_mpi.cpp): halo selection and exchanges, migration, reductions.
   double communication = 0.0;
+  // MPI: CPU seconds of the cell sort, density and force passes (not wall time).
+  double compute_cpu = 0.0;
 };
 
 // Counters of a run across MPI ranks (this rank's, unless said otherwise).
