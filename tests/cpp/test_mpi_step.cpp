@@ -1,12 +1,12 @@
 // One run across MPI ranks (domain.hpp, halo.hpp) against the same run on one process:
 // run under `mpirun -n R` (R = 1, 2, 3; ctest runs all three, oversubscribed). Every
-// scene takes 20 steps both ways; positions, velocities, u, h and rho must agree at
-// round-off, and the distributed run must keep every particle, the masses and the
-// total momentum (migration loses nothing). Scenes: a quench of a jittered lattice with
-// a time-scale thermostat (global mean T) and conduction; a box of one cell, whose whole
-// domain belongs to one rank (the others own nothing); sparse kernels wider than a domain
-// (every particle a ghost of every rank, several periodic images); particles streaming
-// across the domains (migration every step).
+// scene takes 20 steps (the converging flow 40) both ways; positions, velocities, u, h and rho must
+// agree at round-off, and the distributed run must keep every particle, the masses and the total
+// momentum (migration loses nothing). Scenes: a quench of a jittered lattice with a time-scale
+// thermostat (global mean T) and conduction; a box of one cell, whose whole domain belongs to one
+// rank (the others own nothing); sparse kernels wider than a domain (every particle a ghost of
+// every rank, several periodic images); particles streaming across the domains (migration every
+// step); a converging flow (repartition).
 #include <mpi.h>
 
 #include <algorithm>
@@ -118,7 +118,7 @@ std::vector<double> by_id(const Simulation& s, const std::string& field) {
 }
 
 void run_scene(const Scene& sc, int steps, double tol, bool expect_empty = false,
-               bool expect_migration = false) {
+               bool expect_migration = false, bool expect_rebalance = false) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
@@ -133,6 +133,7 @@ void run_scene(const Scene& sc, int steps, double tol, bool expect_empty = false
   long counts[3] = {st.migrated, st.ghosts, st.halo_redone};
   MPI_Allreduce(MPI_IN_PLACE, counts, 3, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
   const long migrated = counts[0], ghosts = counts[1], redone = counts[2];
+  const long rebalances = st.rebalances;  // the same on every rank
   long empty = n_local == 0 ? 1 : 0;
   MPI_Allreduce(MPI_IN_PLACE, &empty, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
   std::vector<std::vector<double>> got;
@@ -146,12 +147,14 @@ void run_scene(const Scene& sc, int steps, double tol, bool expect_empty = false
   serial.advance_steps(steps);
   std::printf(
       "%s (N = %zu, %d ranks, %ld empty at the end, %ld migrations, %ld ghosts, %ld halo "
-      "exchanges redone):\n",
-      sc.name.c_str(), sc.n, ranks, empty, migrated, ghosts, redone);
+      "exchanges redone, %ld rebalances):\n",
+      sc.name.c_str(), sc.n, ranks, empty, migrated, ghosts, redone, rebalances);
   if (expect_empty && ranks > 1)
     check::truth(empty == ranks - 1, (sc.name + ": all but one rank own nothing").c_str());
   if (expect_migration && ranks > 1)
     check::truth(migrated > 0, (sc.name + ": particles migrated").c_str());
+  if (expect_rebalance && ranks > 1)
+    check::truth(rebalances > 0, (sc.name + ": the cells were repartitioned").c_str());
   const char* names[] = {"pos", "vel", "u", "h", "rho"};
   for (int k = 0; k < 5; ++k) {
     const int width = k < 2 ? 3 : 1;
@@ -198,6 +201,15 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < stream.n; ++i) stream.vel[3 * i] = 20.0;  // crosses domains
     stream.params.dt_max = 2e-3;
     run_scene(stream, 20, 1e-9, false, true);
+
+    // A flow converging on x = 0.7: the ranks' counts drift apart, the cells are
+    // repartitioned (rebalance) and the particles follow (migration).
+    Scene converge = lattice("converging", 10, 0.3, 0.0, 5);
+    converge.params.n_ngb = 40;
+    for (std::size_t i = 0; i < converge.n; ++i)
+      converge.vel[3 * i] = -0.6 * std::sin(2.0 * 3.141592653589793 * (converge.pos[3 * i] - 0.7));
+    converge.params.dt_max = 2e-3;
+    run_scene(converge, 40, 1e-9, false, true, true);
   }
   int failures = check::failures;
   MPI_Bcast(&failures, 1, MPI_INT, 0, MPI_COMM_WORLD);
