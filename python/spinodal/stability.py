@@ -190,8 +190,13 @@ def _params(cell: Cell) -> Any:
     return p
 
 
+# Entries of Simulation.limits that are not step limits: the explicit conduction limit
+# (RKL2 steps are limited by "conduction" instead), the RKL2 stage count and mode.
+_NOT_STEP_LIMITS = {"dt", "conduction_explicit", "conduction_stages", "conduction_rkl2"}
+
+
 def _dominant_limit(limits: dict[str, float], dt_max: float) -> str:
-    named = {"dt_max": dt_max, **{k: v for k, v in limits.items() if k != "dt"}}
+    named = {"dt_max": dt_max, **{k: v for k, v in limits.items() if k not in _NOT_STEP_LIMITS}}
     return min(named, key=lambda k: named[k])
 
 

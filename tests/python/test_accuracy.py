@@ -197,3 +197,20 @@ def test_run_cells_kills_a_silent_worker(glass: Path, tmp_path: Path) -> None:
         rows.append({**row, "in_study_range": S.in_study_range(c), **r})
     pdf, png = S.plot_stability_map(pd.DataFrame(rows), tmp_path / "map.pdf")
     assert pdf.stat().st_size > 1000 and png.stat().st_size > 1000
+
+
+def test_dominant_limit_ignores_stage_counts_and_modes() -> None:
+    """The stability map names the binding step limit, never an RKL2 stage count or flag."""
+    limits = {
+        "dt": 1e-3,
+        "courant": 2e-3,
+        "acceleration": 5e-2,
+        "conduction": 1e-3,
+        "temperature": 0.3,
+        "conduction_explicit": 4e-4,
+        "conduction_stages": 3,
+        "conduction_rkl2": True,
+    }
+    assert S._dominant_limit(limits, 5e-3) == "conduction"
+    assert S._dominant_limit({**limits, "conduction": 1.0}, 5e-3) == "courant"
+    assert S._dominant_limit({**limits, "conduction": 1.0, "courant": 1.0}, 5e-3) == "dt_max"
