@@ -2,7 +2,8 @@
 
 `mpirun -n R spinodal run` must write the run file a serial run writes (diagnostics and
 snapshots at round-off), on 2 and 3 ranks (oversubscribed: the CI machine may have fewer
-cores), and a killed MPI run must resume from its checkpoint on another number of ranks.
+cores), and a killed run must resume from its checkpoint on another number of ranks
+(2 -> 3, 3 -> serial, serial -> 2).
 The engine's own comparison, step by step, is the ctest test_mpi_step.
 """
 
@@ -140,7 +141,7 @@ def test_killed_mpi_run_resumes_on_other_rank_counts(glass_file: Path, tmp_path:
     ref = tmp_path / "ref.nc"
     _run(1, cfg, glass_file, ref)
     results = {}
-    for first, second in ((2, 3), (3, 1)):
+    for first, second in ((2, 3), (3, 1), (1, 2)):
         out = tmp_path / f"killed_{first}_{second}.nc"
         proc = subprocess.Popen(
             _command(first, cfg, glass_file, out),
