@@ -52,7 +52,12 @@ void check_params(const Params& p, const std::array<double, 3>& box, std::size_t
   if (n == 0) fail("no particles");
   for (double L : box)
     if (!(L > 0.0) || !std::isfinite(L)) fail("box_size: every side must be positive and finite");
-  if (p.n_ngb < 1) fail("n_ngb must be >= 1");
+  // A particle's own kernel holds (4 pi/3) h^3 W(0, h) = (4 pi/3) norm = 20.6 of its
+  // masses (Wendland C4), whatever h: below that no h solves the neighbour criterion.
+  if (p.n_ngb < kMinNeighbours)
+    fail("n_ngb must be >= " + std::to_string(kMinNeighbours) +
+         ": a particle's own Wendland C4 kernel already holds 20.6 of its masses (got " +
+         std::to_string(p.n_ngb) + ")");
   if (!(p.eos.k_b > 0.0)) fail("k_b must be > 0");
   if (p.eos.a < 0.0 || p.eos.b < 0.0) fail("a and b must be >= 0");
   if (p.alpha_visc < 0.0) fail("alpha_visc must be >= 0");

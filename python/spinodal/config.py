@@ -106,8 +106,11 @@ class SphConfig(_Section):
 
     n_ngb: int = Field(
         250,
-        ge=1,
-        description="neighbour number N_ngb fixing h by (4π/3) h³ ρ = N_ngb m",
+        ge=21,
+        description=(
+            "neighbour number N_ngb fixing h by (4π/3) h³ ρ = N_ngb m; at least 21, since "
+            "a particle's own Wendland C4 kernel holds 20.6 of its masses"
+        ),
     )
     alpha_visc: float = _number(
         1.0, "artificial viscosity strength α (Gadget-2 form, eq. 11)", ge=0

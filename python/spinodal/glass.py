@@ -87,8 +87,9 @@ def make_glass(
     """A glass of ``n`` equal-mass particles at density ``rho0`` in a periodic cube."""
     if n < 1:
         raise ValueError(f"n: must be >= 1 (got {n})")
-    if n_ngb < 1 or n_ngb >= n:
-        raise ValueError(f"n_ngb: must be in [1, n) (got {n_ngb} for n = {n})")
+    # 21: a particle's own kernel holds 20.6 of its masses (kernel.hpp, kMinNeighbours).
+    if n_ngb < 21 or n_ngb >= n:
+        raise ValueError(f"n_ngb: must be in [21, n) (got {n_ngb} for n = {n})")
     if not rho0 > 0 or (b > 0 and rho0 >= 1.0 / b):
         raise ValueError(f"rho0: must be in (0, 1/b = {1.0 / b if b > 0 else np.inf}) (got {rho0})")
     if not (np.isfinite(temperature) and temperature > 0):

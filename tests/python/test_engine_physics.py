@@ -719,3 +719,17 @@ def test_temperature_change_limit(random_fluid: dict[str, np.ndarray]) -> None:
         f["pos"], f["vel"], f["mass"], f["u"], BOX_A, make_params(n_ngb=64, temperature_factor=0.0)
     )
     assert off.limits["temperature"] == np.inf
+
+
+def test_neighbour_number_below_the_self_term_is_refused() -> None:
+    """N_ngb <= 20 has no h (a particle's own kernel holds 20.6 of its masses): refused."""
+    pos = jittered_lattice(4, 1.0, 0.1, seed=1)
+    mass = np.full(len(pos), 0.5 / len(pos))
+    with pytest.raises(ValueError, match=r"n_ngb must be >= 21.*20\.6.*got 20"):
+        E.Simulation(
+            pos, np.zeros_like(pos), mass, np.ones(len(pos)), np.ones(3), make_params(n_ngb=20)
+        )
+    sim = E.Simulation(
+        pos, np.zeros_like(pos), mass, np.ones(len(pos)), np.ones(3), make_params(n_ngb=21)
+    )
+    assert np.all(np.asarray(sim.h) > 0.0)

@@ -297,15 +297,16 @@ def test_writing_coincident_particles_is_refused(glass: InitialConditions, tmp_p
 GLASS_CASES = {
     "n zero": (["--n", "0"], "n: must be >= 1 (got 0)"),
     "n negative": (["--n", "-5"], "n: must be >= 1 (got -5)"),
-    "n_ngb = n": (["--n", "10", "--n-ngb", "10"], "n_ngb: must be in [1, n) (got 10 for n = 10)"),
-    "n_ngb > n": (["--n", "100", "--n-ngb", "250"], "n_ngb: must be in [1, n) (got 250"),
-    "n_ngb zero": (["--n", "100", "--n-ngb", "0"], "n_ngb: must be in [1, n) (got 0"),
-    "rho0 >= 1/b": (["--n", "100", "--n-ngb", "20", "--rho0", "2.5"], "rho0: must be in (0, 1/b"),
-    "rho0 nan": (["--n", "100", "--n-ngb", "20", "--rho0", "nan"], "rho0: must be in (0, 1/b"),
-    "T zero": (["--n", "100", "--n-ngb", "20", "--temperature", "0"], "temperature: must be"),
-    "T inf": (["--n", "100", "--n-ngb", "20", "--temperature", "inf"], "finite and > 0 (got inf)"),
-    "seed negative": (["--n", "100", "--n-ngb", "20", "--seed", "-1"], "seed: must be >= 0"),
-    "threads negative": (["--n", "100", "--n-ngb", "20", "--threads", "-2"], "threads: must be"),
+    "n_ngb = n": (["--n", "30", "--n-ngb", "30"], "n_ngb: must be in [21, n) (got 30 for n = 30)"),
+    "n_ngb below the self term": (["--n", "100", "--n-ngb", "20"], "must be in [21, n) (got 20"),
+    "n_ngb > n": (["--n", "100", "--n-ngb", "250"], "n_ngb: must be in [21, n) (got 250"),
+    "n_ngb zero": (["--n", "100", "--n-ngb", "0"], "n_ngb: must be in [21, n) (got 0"),
+    "rho0 >= 1/b": (["--n", "100", "--n-ngb", "40", "--rho0", "2.5"], "rho0: must be in (0, 1/b"),
+    "rho0 nan": (["--n", "100", "--n-ngb", "40", "--rho0", "nan"], "rho0: must be in (0, 1/b"),
+    "T zero": (["--n", "100", "--n-ngb", "40", "--temperature", "0"], "temperature: must be"),
+    "T inf": (["--n", "100", "--n-ngb", "40", "--temperature", "inf"], "finite and > 0 (got inf)"),
+    "seed negative": (["--n", "100", "--n-ngb", "40", "--seed", "-1"], "seed: must be >= 0"),
+    "threads negative": (["--n", "100", "--n-ngb", "40", "--threads", "-2"], "threads: must be"),
 }
 
 

@@ -12,6 +12,10 @@ namespace spinodal {
 
 inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr double kWendlandC4Norm = 495.0 / (32.0 * kPi);
+// The smallest neighbour number with a solution h: a particle's own kernel holds
+// (4 pi/3) h^3 W(0, h) m = (4 pi/3) kWendlandC4Norm m = 495/24 m = 20.6 m at every h, so the
+// criterion (4 pi/3) h^3 rho = N_ngb m (eq. 5) has no root for N_ngb below that.
+inline constexpr int kMinNeighbours = 21;
 
 // W(r, h) for 0 <= r; zero outside the support.
 inline double wendland_c4(double r, double h) {
