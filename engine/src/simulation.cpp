@@ -179,6 +179,12 @@ void Simulation::compute_state(double dt) {
   t0 = Clock::now();
   // RKL2 steps: the force pass records the conduction pairs instead (conduction.hpp).
   compute_forces(p_, grid_, params_, limits_.rkl2 ? &conduction_.pairs() : nullptr);
+  check_forces_finite();
+  timers_.forces += seconds_since(t0);
+  if (dt > 0.0 && limits_.rkl2) add_conduction_rate(dt);
+}
+
+void Simulation::check_forces_finite() const {
   for (std::size_t i = 0; i < p_.n; ++i) {
     const double a = p_.acc.x()[i] + p_.acc.y()[i] + p_.acc.z()[i];
     if (!std::isfinite(a))
@@ -186,8 +192,6 @@ void Simulation::compute_state(double dt) {
     if (!std::isfinite(p_.dudt[i]))
       throw NumericalFailure(p_.id[i], "du/dt", p_.dudt[i], time_, "non-finite du/dt");
   }
-  timers_.forces += seconds_since(t0);
-  if (dt > 0.0 && limits_.rkl2) add_conduction_rate(dt);
 }
 
 void Simulation::add_conduction_rate(double dt) {
@@ -289,36 +293,45 @@ bool Simulation::any_rank(bool flag) const {
   return v > 0.0;
 }
 
-void Simulation::set_field_by_id(const std::string& field, const double* values) {
-  Vec3Array* vec = nullptr;
-  std::vector<double>* scalar = nullptr;
+Simulation::FieldRef Simulation::field_ref(const std::string& field) {
+  FieldRef f;
   if (field == "pos")
-    vec = &p_.pos;
+    f.vec = &p_.pos;
   else if (field == "vel")
-    vec = &p_.vel;
+    f.vec = &p_.vel;
   else if (field == "acc")
-    vec = &p_.acc;
+    f.vec = &p_.acc;
+  else if (field == "mass")
+    f.scalar = &p_.mass;
   else if (field == "u")
-    scalar = &p_.u;
+    f.scalar = &p_.u;
   else if (field == "h")
-    scalar = &p_.h;
+    f.scalar = &p_.h;
   else if (field == "rho")
-    scalar = &p_.rho;
+    f.scalar = &p_.rho;
   else if (field == "f")
-    scalar = &p_.f;
+    f.scalar = &p_.f;
   else if (field == "P")
-    scalar = &p_.P;
+    f.scalar = &p_.P;
   else if (field == "T")
-    scalar = &p_.T;
+    f.scalar = &p_.T;
   else if (field == "c")
-    scalar = &p_.c;
+    f.scalar = &p_.c;
   else if (field == "dudt")
-    scalar = &p_.dudt;
+    f.scalar = &p_.dudt;
   else if (field == "vsig")
-    scalar = &p_.vsig;
+    f.scalar = &p_.vsig;
   else if (field == "drho_dt")
-    scalar = &p_.drho_dt;
-  else
+    f.scalar = &p_.drho_dt;
+  return f;
+}
+
+void Simulation::set_field_by_id(const std::string& field, const double* values) {
+  const FieldRef f = field_ref(field);
+  Vec3Array* vec = f.vec;
+  std::vector<double>* scalar = f.scalar;
+  // Masses are fixed for a run.
+  if ((!vec && !scalar) || scalar == &p_.mass)
     throw std::invalid_argument("set_field_by_id: unknown or fixed field '" + field + "'");
   for (std::size_t i = 0; i < p_.n; ++i) {
     const auto k = static_cast<std::size_t>(p_.id[i]);

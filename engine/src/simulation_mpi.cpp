@@ -191,13 +191,7 @@ void Simulation::compute_state_distributed(double dt) {
   compute_forces(p_, grid_, params_, nullptr, halo.ghost_flags().data());
   timers_.compute_cpu += cpu_seconds() - cpu0;
   halo.drop(p_);
-  for (std::size_t i = 0; i < p_.n; ++i) {
-    const double a = p_.acc.x()[i] + p_.acc.y()[i] + p_.acc.z()[i];
-    if (!std::isfinite(a))
-      throw NumericalFailure(p_.id[i], "acceleration", a, time_, "non-finite acceleration");
-    if (!std::isfinite(p_.dudt[i]))
-      throw NumericalFailure(p_.id[i], "du/dt", p_.dudt[i], time_, "non-finite du/dt");
-  }
+  check_forces_finite();
   timers_.forces += seconds_since(t0);
 }
 
@@ -220,38 +214,11 @@ MpiStats Simulation::mpi_stats() const {
 
 std::vector<double> Simulation::gather(const std::string& field) const {
   // Rows of (id, value...) from every rank to rank 0, placed there by id.
-  const Vec3Array* vec = nullptr;
-  const std::vector<double>* scalar = nullptr;
-  if (field == "pos")
-    vec = &p_.pos;
-  else if (field == "vel")
-    vec = &p_.vel;
-  else if (field == "acc")
-    vec = &p_.acc;
-  else if (field == "mass")
-    scalar = &p_.mass;
-  else if (field == "u")
-    scalar = &p_.u;
-  else if (field == "h")
-    scalar = &p_.h;
-  else if (field == "rho")
-    scalar = &p_.rho;
-  else if (field == "T")
-    scalar = &p_.T;
-  else if (field == "P")
-    scalar = &p_.P;
-  else if (field == "c")
-    scalar = &p_.c;
-  else if (field == "f")
-    scalar = &p_.f;
-  else if (field == "dudt")
-    scalar = &p_.dudt;
-  else if (field == "vsig")
-    scalar = &p_.vsig;
-  else if (field == "drho_dt")
-    scalar = &p_.drho_dt;
-  else
-    throw std::invalid_argument("gather: unknown field '" + field + "'");
+  // (field_ref only names the arrays; nothing is written through it here.)
+  const FieldRef f = const_cast<Simulation*>(this)->field_ref(field);
+  const Vec3Array* vec = f.vec;
+  const std::vector<double>* scalar = f.scalar;
+  if (!vec && !scalar) throw std::invalid_argument("gather: unknown field '" + field + "'");
   if (!mpi_) throw std::logic_error("gather: a serial simulation has no ranks");
   const int width = vec ? 3 : 1;
   std::vector<double> rows;

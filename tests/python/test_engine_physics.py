@@ -460,8 +460,22 @@ def _mode_amplitude(sim: E.Simulation, values: np.ndarray, k: float) -> float:
     return float(2.0 * np.mean((values - np.mean(values)) * np.sin(k * x)))
 
 
-@pytest.mark.parametrize("integrator", ["in_force_pass", "rkl2"])
-@pytest.mark.parametrize("steps_per_explicit_limit", [0.01 / 0.015, 40.0])
+def _fundamental_mode_fit(sim: E.Simulation, k: float) -> tuple[float, float]:
+    """Sine amplitude of T on the fundamental mode, and the largest deviation of T from
+    that mode (sine and cosine): 0 to round-off while no other mode has grown."""
+    x = np.asarray(sim.pos)[:, 0]
+    T = np.asarray(sim.T)
+    a_sin = _mode_amplitude(sim, T, k)
+    a_cos = float(2.0 * np.mean((T - T.mean()) * np.cos(k * x)))
+    residual = T - T.mean() - a_sin * np.sin(k * x) - a_cos * np.cos(k * x)
+    return a_sin, float(np.max(np.abs(residual)))
+
+
+# Explicit conduction only inside its limit (beyond it, it is unstable: the next tests).
+@pytest.mark.parametrize(
+    ("integrator", "steps_per_explicit_limit"),
+    [("in_force_pass", 0.01 / 0.015), ("rkl2", 0.01 / 0.015), ("rkl2", 40.0)],
+)
 def test_conduction_mode_decays_at_kappa0_k2(
     integrator: str, steps_per_explicit_limit: float
 ) -> None:
@@ -469,8 +483,6 @@ def test_conduction_mode_decays_at_kappa0_k2(
     40 times the explicit limit (s = 13 stages)."""
     kappa0, n_ngb = 0.05, 100
     kind = getattr(E.ConductionIntegrator, integrator)
-    if kind == E.ConductionIntegrator.in_force_pass and steps_per_explicit_limit > 1.0:
-        pytest.skip("explicit conduction is unstable beyond its limit")
     probe, _, _ = _conduction_lattice(n_ngb, kappa0=kappa0)
     # 0.01 h^2 / kappa0 is well inside the explicit stability limit (see the next test).
     dt = steps_per_explicit_limit * 0.015 * probe.h[0] ** 2 / kappa0
@@ -555,12 +567,8 @@ def test_conduction_default_time_step_is_stable() -> None:
             f"conduction_factor = {factor} (dt = {sim.dt:.3g}) is explicitly unstable: "
             f"{err}; the lattice limit is about 0.03"
         )
-    x = np.asarray(sim.pos)[:, 0]
-    T = np.asarray(sim.T)
-    a_sin = _mode_amplitude(sim, T, k)
-    a_cos = float(2.0 * np.mean((T - T.mean()) * np.cos(k * x)))
-    residual = T - T.mean() - a_sin * np.sin(k * x) - a_cos * np.cos(k * x)
-    assert np.max(np.abs(residual)) < 1e-9 * dT
+    a_sin, residual = _fundamental_mode_fit(sim, k)
+    assert residual < 1e-9 * dT
     assert 0.0 < a_sin < dT
 
 
@@ -575,12 +583,8 @@ def test_rkl2_longest_step_is_stable() -> None:
     assert sim.dt == pytest.approx(104.5 * sim.limits["conduction_explicit"], rel=1e-12)
     sim.advance(30)
     assert sim.limits["conduction_stages"] == 20
-    x = np.asarray(sim.pos)[:, 0]
-    T = np.asarray(sim.T)
-    a_sin = _mode_amplitude(sim, T, k)
-    a_cos = float(2.0 * np.mean((T - T.mean()) * np.cos(k * x)))
-    residual = T - T.mean() - a_sin * np.sin(k * x) - a_cos * np.cos(k * x)
-    assert np.max(np.abs(residual)) < 1e-9 * dT
+    a_sin, residual = _fundamental_mode_fit(sim, k)
+    assert residual < 1e-9 * dT
     # 30 steps of 104.5 explicit limits: exp(-kappa0 k^2 t) within the SPH rate's bias.
     t = sim.time
     assert a_sin == pytest.approx(dT * np.exp(-0.05 * k**2 * t), rel=0.03 * 0.05 * k**2 * t)

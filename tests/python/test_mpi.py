@@ -9,6 +9,7 @@ The engine's own comparison, step by step, is the ctest test_mpi_step.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import shutil
@@ -26,6 +27,7 @@ import yaml
 from spinodal import _engine
 from spinodal.glass import make_glass
 from spinodal.io import write_initial_conditions
+from spinodal.outputs import lock_path
 from spinodal.run import checkpoint_path
 
 MPIRUN = shutil.which("mpirun", path=str(Path(sys.executable).parent)) or shutil.which("mpirun")
@@ -131,6 +133,22 @@ def test_mpi_run_writes_the_serial_run_file(glass_file: Path, tmp_path: Path, ra
     assert diffs[worst] < 1e-10, diffs
 
 
+def _wait_for_lock_release(out: Path, timeout_s: float = 60.0) -> None:
+    deadline = time.time() + timeout_s
+    with open(lock_path(out), "a") as f:
+        while True:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                if time.time() > deadline:
+                    message = f"{out}: still locked {timeout_s} s after the kill"
+                    raise AssertionError(message) from None
+                time.sleep(0.05)
+            else:
+                fcntl.flock(f, fcntl.LOCK_UN)
+                return
+
+
 def test_killed_mpi_run_resumes_on_other_rank_counts(glass_file: Path, tmp_path: Path) -> None:
     cfg = _config(
         tmp_path,
@@ -155,6 +173,11 @@ def test_killed_mpi_run_resumes_on_other_rank_counts(glass_file: Path, tmp_path:
             time.sleep(0.05)
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=60)
+        # Open MPI starts the ranks through its own daemon, outside mpirun's process group:
+        # kill them too, as a scheduler ending the job does (every process of this output),
+        # and wait until rank 0's lock on the output is gone.
+        subprocess.run(["pkill", "-KILL", "-f", str(out)], check=False)
+        _wait_for_lock_release(out)
         assert checkpoint_path(out).exists() and not out.exists()
         err = _run(second, cfg, glass_file, out)
         assert "resuming" in err, err

@@ -133,8 +133,16 @@ class Simulation {
   void reduce_max(double* values, int count) const;
 
  private:
-  struct Distributed;        // simulation_mpi.cpp
-  void start_distributed();  // the initial partition; keeps this rank's particles
+  // A particle array by its name in the bindings ("pos", "u", ...): one of the two is set,
+  // both null for an unknown name.
+  struct FieldRef {
+    Vec3Array* vec = nullptr;
+    std::vector<double>* scalar = nullptr;
+  };
+  FieldRef field_ref(const std::string& field);
+  void check_forces_finite() const;  // NumericalFailure at the first non-finite a or du/dt
+  struct Distributed;                // simulation_mpi.cpp
+  void start_distributed();          // the initial partition; keeps this rank's particles
   void compute_state_distributed(double dt);
   TimeStepLimits global_time_step(bool rkl2_before = true) const;
   void distributed_thermostat(double dt);
