@@ -6,8 +6,6 @@
 #include <cmath>
 #include <limits>
 
-#include "spinodal/pair_physics.hpp"
-
 namespace spinodal {
 
 int rkl2_stages(double dt, double dt_explicit) {
@@ -22,78 +20,6 @@ int rkl2_stages(double dt, double dt_explicit) {
 
 double rkl2_max_step(double dt_explicit, int stages) {
   return dt_explicit * (stages * stages + stages - 2) / 4.0;
-}
-
-namespace {
-
-// The candidates of one cell (pair_cells, as in the force pass), with what the pair
-// coefficient needs.
-struct PairBuffer {
-  std::vector<std::uint32_t> index;
-  std::vector<double> x, y, z, inv_h, inv_rho, kappa, c;
-  void clear() {
-    index.clear();
-    for (auto* v : {&x, &y, &z, &inv_h, &inv_rho, &kappa}) v->clear();
-  }
-};
-
-}  // namespace
-
-void ConductionStepper::build_pairs(const Particles& p, const CellGrid& grid,
-                                    const Params& params) {
-  const double kappa0 = params.kappa0;
-  const int n_cells = grid.n_cells();
-  pairs_.repeats =
-      2.0 * grid.global_hmax() > std::min({grid.box()[0], grid.box()[1], grid.box()[2]});
-#pragma omp parallel
-  {
-#pragma omp single
-    pairs_.lists.resize(static_cast<std::size_t>(omp_get_num_threads()));
-    ConductionPairs::List& out = pairs_.lists[static_cast<std::size_t>(omp_get_thread_num())];
-    out.clear();
-    std::vector<NeighbourCell> cells;
-    PairBuffer b;
-    auto h_of = [&](std::size_t j) { return p.h[j]; };
-    // The force pass's schedule: the same cells, so the same pairs, on each thread.
-#pragma omp for schedule(static, 4)
-    for (int cell = 0; cell < n_cells; ++cell) {
-      const std::size_t first = grid.cell_begin(cell), last = grid.cell_end(cell);
-      if (first == last) continue;
-      grid.pair_cells(cell, cells);
-      b.clear();
-      grid.for_each_candidate(cell, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(cell),
-                              h_of, [&](std::size_t j, double xj, double yj, double zj) {
-                                b.index.push_back(static_cast<std::uint32_t>(j));
-                                b.x.push_back(xj);
-                                b.y.push_back(yj);
-                                b.z.push_back(zj);
-                                b.inv_h.push_back(1.0 / p.h[j]);
-                                b.inv_rho.push_back(1.0 / p.rho[j]);
-                                b.kappa.push_back(kappa0 * p.rho[j]);
-                              });
-      const std::size_t nb = b.x.size();
-      b.c.resize(nb);
-      const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
-      const double *binv_h = b.inv_h.data(), *binv_rho = b.inv_rho.data(), *bk = b.kappa.data();
-      double* bc = b.c.data();
-      for (std::size_t i = first; i < last; ++i) {
-        const std::size_t li = i - first;  // i's own place in the buffer
-        const double xi = bx[li], yi = by[li], zi = bz[li];
-        const double inv_hi = binv_h[li], inv_rho_i = binv_rho[li], kappa_i = bk[li];
-        // Branch-free, vectorised: kernels vanish beyond their support.
-#pragma omp simd
-        for (std::size_t k = li + 1; k < nb; ++k) {
-          const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
-          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-          const double F_bar = 0.5 * (kernel_gradient_factor(r * inv_hi, inv_hi) +
-                                      kernel_gradient_factor(r * binv_h[k], binv_h[k]));
-          bc[k] = conduction_coefficient(inv_rho_i, binv_rho[k], kappa_i, bk[k], F_bar);
-        }
-        ConductionPairs::append_row(out, static_cast<std::uint32_t>(i), bc + li + 1,
-                                    b.index.data() + li + 1, nb - li - 1);
-      }
-    }
-  }
 }
 
 void ConductionStepper::rate(const Particles& p, const Params& params, const double* u,

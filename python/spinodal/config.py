@@ -151,8 +151,8 @@ class ConductionConfig(_Section):
             "'rkl2': conduction integrated every step by Runge-Kutta-Legendre super-steps "
             "(Meyer, Balsara & Aslam 2012), so it does not limit the step; 'explicit': "
             "inside the force pass, dt <= 0.015 h² k_b/κ0 (the paper's explicit scheme); "
-            "'automatic': RKL2 in the steps where the explicit limit is below the other "
-            "limits, else explicit"
+            "'automatic': RKL2 in the steps where the other limits allow rkl2_ratio "
+            "explicit conduction steps or more, else explicit"
         ),
     )
     max_stages: int = Field(

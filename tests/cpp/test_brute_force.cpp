@@ -79,9 +79,9 @@ double compare_with_brute_force(std::size_t n, int n_ngb, const std::array<doubl
   for (std::size_t i = 0; i < n; ++i) dudt_scale = std::max(dudt_scale, std::abs(p.dudt[i]));
   const bool rkl2 = integrator == ConductionIntegrator::rkl2;
   std::vector<double> cond_rate(n, 0.0), cond_du(n, 0.0);
-  ConductionStepper stepper;
+  // With RKL2 the force pass at construction recorded the conduction pairs.
+  ConductionStepper& stepper = sim.conduction();
   if (rkl2) {
-    stepper.build_pairs(p, sim.grid(), params);
     stepper.rate(p, params, p.u.data(), cond_rate.data());
   }
   std::vector<double> bf_dudt(n);

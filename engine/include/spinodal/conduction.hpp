@@ -46,7 +46,7 @@ class ConductionStepper {
  public:
   // The part du of the change of the internal energies u over dt that conduction makes,
   // at the present positions, smoothing lengths and densities, from the pairs recorded by
-  // this step's force pass (pairs()) or by build_pairs, with the rest of du/dt held at
+  // this step's force pass (pairs()), with the rest of du/dt held at
   // `source`: du = Y(dt) - u - dt source for dY/dt = conduction(Y) + source, Y(0) = u.
   // The source carries the coupling of the two to second order. In as many stages as the
   // explicit limit at the present h needs. Returns the number of stages taken (0, and du
@@ -56,8 +56,6 @@ class ConductionStepper {
 
   // du/dt of conduction for internal energies u at the stored pairs.
   void rate(const Particles& p, const Params& params, const double* u, double* dudt);
-  // The pairs from a pass of their own (the force pass records them otherwise).
-  void build_pairs(const Particles& p, const CellGrid& grid, const Params& params);
   ConductionPairs& pairs() { return pairs_; }
 
   std::size_t pair_count() const { return pairs_.pair_count(); }

@@ -97,6 +97,8 @@ class Simulation {
   Particles& particles() { return p_; }
   const Particles& particles() const { return p_; }
   const CellGrid& grid() const { return grid_; }
+  // The conduction stepper and the pairs the last RKL2 force pass recorded (for tests).
+  ConductionStepper& conduction() { return conduction_; }
   const Timers& timers() const { return timers_; }
   const DensityStats& density_stats() const { return density_stats_; }
   // RKL2 stages of the last step, and of all steps so far.
