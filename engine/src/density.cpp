@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <numeric>
 #include <stdexcept>
 #include <vector>
 
@@ -11,34 +13,43 @@
 #include "spinodal/kernel.hpp"
 #include "spinodal/thread_sums.hpp"
 
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#endif
+
 namespace spinodal {
 
 namespace {
 
+// The Newton solve's first candidates: those within this factor of the larger of the
+// predicted h and the first Newton estimate (h grows by more in one step only rarely).
+constexpr double kNearMargin = 1.1;
+
 // Squared distances and masses of a particle's candidate neighbours. Candidates beyond
 // the support contribute zero in density_sum, so the list need not be exact.
+// The arrays only grow: `count` entries are in use.
 struct Candidates {
   std::vector<double> r2;
-  std::vector<double> m_store;  // masses, when gathered per particle (slow path)
+  std::vector<double> m_store;  // masses, when copied (near lists, slow path)
   const double* m = nullptr;
-  std::size_t size() const { return r2.size(); }
+  std::vector<std::uint32_t> index;  // their places in the cell's buffer (near lists)
+  std::size_t count = 0;
+  std::size_t size() const { return count; }
 };
 
 // The particles within `radius` of a cell's box, with periodic shifts applied, copied
 // into contiguous arrays once per cell so that every particle of the cell streams
 // through them in a vectorised loop.
+// With velocities, for the velocity gradient of the particles the Newton solve moves.
 struct DensityBuffer {
-  std::vector<double> x, y, z, m;
+  std::vector<double> x, y, z, m, vx, vy, vz;
   void clear() {
-    x.clear();
-    y.clear();
-    z.clear();
-    m.clear();
+    for (auto* v : {&x, &y, &z, &m, &vx, &vy, &vz}) v->clear();
   }
 };
 
 void fill_buffer(const Particles& p, const CellGrid& grid, int c, double radius,
-                 const std::vector<NeighbourCell>& cells, DensityBuffer& buf) {
+                 const std::vector<NeighbourCell>& cells, bool velocity, DensityBuffer& buf) {
   buf.clear();
   auto no_reach = [](std::size_t) { return 0.0; };
   grid.for_each_candidate(c, cells, p.pos.x(), p.pos.y(), p.pos.z(), radius, no_reach,
@@ -47,6 +58,11 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int c, double radius,
                             buf.y.push_back(yj);
                             buf.z.push_back(zj);
                             buf.m.push_back(p.mass[j]);
+                            if (velocity) {
+                              buf.vx.push_back(p.vel_pred.x()[j]);
+                              buf.vy.push_back(p.vel_pred.y()[j]);
+                              buf.vz.push_back(p.vel_pred.z()[j]);
+                            }
                           });
 }
 
@@ -54,7 +70,8 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int c, double radius,
 void distances_from_buffer(const Particles& p, std::size_t i, const DensityBuffer& buf,
                            Candidates& out) {
   const std::size_t n = buf.x.size();
-  out.r2.resize(n);
+  if (out.r2.size() < n) out.r2.resize(n);
+  out.count = n;
   out.m = buf.m.data();
   const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
   const double* bx = buf.x.data();
@@ -66,6 +83,54 @@ void distances_from_buffer(const Particles& p, std::size_t i, const DensityBuffe
     const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
     r2[k] = dx * dx + dy * dy + dz * dz;
   }
+}
+
+// The buffered particles within `radius` of particle i, with their places in the buffer:
+// the few hundred a Newton solve near the predicted h needs, out of the thousands of the
+// cell's buffer. Distances and selection in one branch-free pass (AVX-512 compress).
+void near_candidates(const Particles& p, std::size_t i, const DensityBuffer& buf, double radius,
+                     Candidates& near) {
+  const std::size_t n = buf.x.size();
+  if (near.r2.size() < n) {
+    near.r2.resize(n);
+    near.m_store.resize(n);
+    near.index.resize(n);
+  }
+  const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
+  const double R2 = radius * radius;
+  const double *bx = buf.x.data(), *by = buf.y.data(), *bz = buf.z.data(), *bm = buf.m.data();
+  double* out_r2 = near.r2.data();
+  double* out_m = near.m_store.data();
+  std::uint32_t* out_index = near.index.data();
+  std::size_t kept = 0, k = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  const __m512d vx = _mm512_set1_pd(xi), vy = _mm512_set1_pd(yi), vz = _mm512_set1_pd(zi);
+  const __m512d vR2 = _mm512_set1_pd(R2);
+  __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i eight = _mm256_set1_epi32(8);
+  for (; k + 8 <= n; k += 8) {
+    const __m512d dx = _mm512_sub_pd(vx, _mm512_loadu_pd(bx + k));
+    const __m512d dy = _mm512_sub_pd(vy, _mm512_loadu_pd(by + k));
+    const __m512d dz = _mm512_sub_pd(vz, _mm512_loadu_pd(bz + k));
+    const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+    const __mmask8 keep = _mm512_cmp_pd_mask(r2, vR2, _CMP_LT_OQ);
+    _mm512_mask_compressstoreu_pd(out_r2 + kept, keep, r2);
+    _mm512_mask_compressstoreu_pd(out_m + kept, keep, _mm512_loadu_pd(bm + k));
+    _mm256_mask_compressstoreu_epi32(out_index + kept, keep, lane);
+    lane = _mm256_add_epi32(lane, eight);
+    kept += static_cast<std::size_t>(__builtin_popcount(keep));
+  }
+#endif
+  for (; k < n; ++k) {  // branch-free: every entry is written, only the near ones kept
+    const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    out_r2[kept] = r2;
+    out_m[kept] = bm[k];
+    out_index[kept] = static_cast<std::uint32_t>(k);
+    kept += r2 < R2 ? 1 : 0;
+  }
+  near.count = kept;
+  near.m = near.m_store.data();
 }
 
 // Slow path for one particle: candidates within `radius` of it, gathered directly.
@@ -88,6 +153,7 @@ void gather_candidates(const Particles& p, const CellGrid& grid, std::size_t i, 
       }
     }
   }
+  out.count = out.r2.size();
   out.m = out.m_store.data();
 }
 
@@ -241,6 +307,16 @@ inline KernelSums kernel_sums(double q) {
 // of its neighbours in `cells` (which must cover h): the slow path for the particles the
 // Newton solve moved, whose sums from the pair pass belong to the predicted h. Only h_i
 // enters (grad_i W(r_ij, h_i)), so nothing else changes.
+// div v_i and |curl v_i| from the sums of m_j gradient_shape(q) times v_ij . r_ij and
+// v_ij x r_ij over the neighbours, at the particle's final h.
+inline void store_velocity_gradient(Particles& p, std::size_t i, double div, double cx, double cy,
+                                    double cz) {
+  const double inv_h = 1.0 / p.h[i], inv_h2 = inv_h * inv_h;
+  const double scale = kWendlandC4Norm * (56.0 / 3.0) * inv_h2 * inv_h2 * inv_h / p.rho[i];
+  p.div_v[i] = scale * div;
+  p.curl_v[i] = scale * std::sqrt(cx * cx + cy * cy + cz * cz);
+}
+
 void velocity_gradient_of(Particles& p, const CellGrid& grid, std::size_t i,
                           const std::vector<NeighbourCell>& cells) {
   const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
@@ -264,10 +340,33 @@ void velocity_gradient_of(Particles& p, const CellGrid& grid, std::size_t i,
       cz += g * (dvx * dy - dvy * dx);
     }
   }
-  const double inv_h2 = inv_h * inv_h;
-  const double scale = kWendlandC4Norm * (56.0 / 3.0) * inv_h2 * inv_h2 * inv_h / p.rho[i];
-  p.div_v[i] = scale * div;
-  p.curl_v[i] = scale * std::sqrt(cx * cx + cy * cy + cz * cz);
+  store_velocity_gradient(p, i, div, cx, cy, cz);
+}
+
+// The same from the cell's buffer (which holds every neighbour of the particle within its
+// final h) at the places `index`, vectorised: the Newton solve's usual case.
+void velocity_gradient_from_buffer(Particles& p, std::size_t i, const DensityBuffer& buf,
+                                   const std::uint32_t* idx, std::size_t n) {
+  const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
+  const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i], vzi = p.vel_pred.z()[i];
+  const double inv_h = 1.0 / p.h[i];
+  const double *bx = buf.x.data(), *by = buf.y.data(), *bz = buf.z.data(), *bm = buf.m.data();
+  const double *bvx = buf.vx.data(), *bvy = buf.vy.data(), *bvz = buf.vz.data();
+  double div = 0.0, cx = 0.0, cy = 0.0, cz = 0.0;
+#pragma omp simd reduction(+ : div, cx, cy, cz)
+  for (std::size_t s = 0; s < n; ++s) {
+    const std::uint32_t k = idx[s];
+    const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
+    const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double dvx = vxi - bvx[k], dvy = vyi - bvy[k], dvz = vzi - bvz[k];
+    // Zero beyond the support (gradient_shape) and for the particle itself (dx = 0).
+    const double g = bm[k] * gradient_shape(r * inv_h);
+    div += g * (dvx * dx + dvy * dy + dvz * dz);
+    cx += g * (dvy * dz - dvz * dy);
+    cy += g * (dvz * dx - dvx * dz);
+    cz += g * (dvx * dy - dvy * dx);
+  }
+  store_velocity_gradient(p, i, div, cx, cy, cz);
 }
 
 // With kVelocity, also div v and curl v (balsara.hpp), every pair once, in the same pass.
@@ -433,7 +532,7 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
   {
     std::vector<NeighbourCell> cells, wide_cells;
     DensityBuffer buf;
-    Candidates cand, wide_cand;
+    Candidates cand, near, wide_cand;
 #pragma omp for schedule(dynamic, 4)
     for (int c = 0; c < n_cells; ++c) {
       const std::size_t begin = grid.cell_begin(c), end = grid.cell_end(c);
@@ -450,7 +549,7 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
         // by another 10 % (more is handled by the slow path below).
         const double radius = 1.1 * grid.cell_hmax(c);
         grid.neighbour_cells(c, radius, cells);
-        fill_buffer(p, grid, c, radius, cells, buf);
+        fill_buffer(p, grid, c, radius, cells, velocity_gradient, buf);
         for (std::size_t i = begin; i < end; ++i) {
           if (converged(i)) continue;
           const double target = n_ngb * p.mass[i];
@@ -459,8 +558,18 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
           const double g = k4pi3 * h0 * h0 * h0 * rho0 - target;
           const double dg = 4.0 * kPi * h0 * h0 * rho0 + k4pi3 * h0 * h0 * h0 * drho_dh[i];
           const double h1 = dg > 0.0 ? std::clamp(h0 - g / dg, 0.5 * h0, 1.5 * h0) : h0;
-          distances_from_buffer(p, i, buf, cand);
-          HSolution sol = solve_smoothing_length(cand, h1, target, radius, h_tolerance);
+          // The root lies close to h1: solve first over the candidates within a margin
+          // of it (a few hundred), and over the whole buffer only if h must grow past it.
+          const double r_near = std::min(radius, kNearMargin * std::max(h0, h1));
+          near_candidates(p, i, buf, r_near, near);
+          HSolution sol = solve_smoothing_length(near, h1, target, r_near, h_tolerance);
+          bool from_near = true;
+          if (sol.status == SolveStatus::needs_wider_search && r_near < radius) {
+            iterations += sol.iterations;
+            distances_from_buffer(p, i, buf, cand);
+            sol = solve_smoothing_length(cand, sol.h, target, radius, h_tolerance);
+            from_near = false;
+          }
           double r_wide = radius;
           while (sol.status == SolveStatus::needs_wider_search && r_wide < box_min) {
             // Rare slow path: this particle's h grew past the cell's search radius. A
@@ -479,8 +588,17 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
           p.h[i] = sol.h;
           p.rho[i] = sol.rho;
           drho_dh[i] = sol.drho_dh;
-          if (velocity_gradient)
-            velocity_gradient_of(p, grid, i, r_wide > radius ? wide_cells : cells);
+          if (velocity_gradient) {
+            if (r_wide > radius) {
+              velocity_gradient_of(p, grid, i, wide_cells);
+            } else {
+              if (!from_near) {  // every place in the buffer
+                near.count = cand.size();
+                std::iota(near.index.begin(), near.index.begin() + near.count, 0U);
+              }
+              velocity_gradient_from_buffer(p, i, buf, near.index.data(), near.count);
+            }
+          }
         }
       }
       for (std::size_t i = begin; i < end; ++i) {

@@ -229,6 +229,7 @@ def bench(
     sim.any_rank(False)  # across ranks: start together (a barrier)
     t0 = dict(sim.timers)
     stats0 = sim.mpi_stats
+    newton0, wide0 = sim.newton_iterations, sim.wide_searches
     sim_t0 = sim.time
     start = time.perf_counter()
     cpu_start = time.process_time()
@@ -246,6 +247,12 @@ def bench(
         return None
     cores = threads * ranks
     simulated = sim.time - sim_t0
+    # The h solve's work (density.hpp), counted on this rank: 1.0 when the h predicted
+    # from continuity meets the tolerance everywhere.
+    h_solve = {
+        "density_evaluations_per_particle_step": round((sim.newton_iterations - newton0) / per, 3),
+        "wide_searches_per_step": (sim.wide_searches - wide0) / steps,
+    }
     info = _engine.build_info()
     return {
         "N": int(ic.n),
@@ -276,6 +283,7 @@ def bench(
         "limits": {k: float(v) for k, v in sim.limits.items()},
         "dt": sim.dt,
         "mean_h": float(np.mean(sim.h)),
+        **(h_solve if ranks == 1 else {}),
         "compiler": info["compiler"],
         "flags": info["flags"],
         **across_ranks,

@@ -357,6 +357,9 @@ PYBIND11_MODULE(_engine, m) {
       .def_property_readonly(
           "newton_iterations",
           [](const Simulation& s) { return s.density_stats().newton_iterations; })
+      .def_property_readonly(
+          "wide_searches", [](const Simulation& s) { return s.density_stats().wide_searches; },
+          "particles whose h outgrew the first search radius of the Newton solve (summed)")
       .def("memory_bytes", &Simulation::memory_bytes,
            "Bytes held by particle arrays, cell grid and scratch buffers")
       .def("kinetic_energy", &Simulation::kinetic_energy)

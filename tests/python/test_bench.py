@@ -51,6 +51,10 @@ def test_bench_record(cache: Path) -> None:
     assert rec["us_per_particle_per_unit_time_per_core"] > 0.0
     assert sum(split.values()) <= rec["us_per_particle_step_wall"] * 1.05
     assert rec["engine_memory_bytes_per_particle"] > 0.0
+    # At least one density evaluation per particle-step (the pair pass), a few more for
+    # the Newton solves of the first steps after the quench.
+    assert 1.0 <= rec["density_evaluations_per_particle_step"] < 3.0
+    assert rec["wide_searches_per_step"] >= 0.0
     with pytest.raises(ValueError, match="physics"):
         bench.bench(n=216, n_ngb=40, physics="nothing")
 
