@@ -1,7 +1,7 @@
-"""Fast checks of the work-precision sweeps (spinodal.accuracy) and the stability map
-(spinodal.stability) on tiny settings: they run, return their documented tables, and
-behave as the physics demands where it demands something (measured values in comments,
-development machine, one thread per run).
+"""Fast checks of the work-precision sweeps (spinodal.validation.work_precision) and the
+stability map (spinodal.validation.stability) on tiny settings: they run, return their
+documented tables, and behave as the physics demands where it demands something
+(measured values in comments, development machine, one thread per run).
 """
 
 from __future__ import annotations
@@ -14,14 +14,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from spinodal import accuracy as A
-from spinodal import stability as S
+from spinodal.validation import stability as S
+from spinodal.validation import study_observables as O
+from spinodal.validation import work_precision as A
 
 
 @pytest.fixture(scope="module")
 def glass(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A 512-particle glass at N_ngb = 64 (about 2 s)."""
-    return A.ensure_glass(512, 64, 1, tmp_path_factory.mktemp("glasses"))
+    return O.ensure_glass(512, 64, 1, tmp_path_factory.mktemp("glasses"))
 
 
 # ------------------------------------------------------------------ analytic problems
@@ -75,9 +76,9 @@ def test_grid_domain_length_of_a_slab() -> None:
     axes = (np.arange(n) + 0.5) / n
     pos = np.stack(np.meshgrid(axes, axes, axes, indexing="ij"), axis=-1).reshape(-1, 3)
     rho = np.where((pos[:, 0] >= 0.25) & (pos[:, 0] < 0.75), 1.0, 0.4)
-    xi = A.grid_domain_length(pos, rho, np.ones(3))
+    xi = O.grid_domain_length(pos, rho, np.ones(3))
     assert xi == pytest.approx(0.125 + 0.5 / 32, abs=1.0 / 32)
-    assert math.isnan(A.grid_domain_length(pos, np.full(len(pos), 0.4), np.ones(3)))
+    assert math.isnan(O.grid_domain_length(pos, np.full(len(pos), 0.4), np.ones(3)))
 
 
 def test_observable_errors_and_onset() -> None:
@@ -89,11 +90,11 @@ def test_observable_errors_and_onset() -> None:
         "xi_grid": np.where(mu > 0, 0.04 + 0.01 * t, np.nan),
         "rho_l": np.where(mu > 0, 0.9, np.nan),
     }  # fmt: skip
-    assert A.onset_time(t, mu) == pytest.approx(0.5)
-    zero = A.observable_errors(ref, ref)
+    assert O.onset_time(t, mu) == pytest.approx(0.5)
+    zero = O.observable_errors(ref, ref)
     assert all(v == 0.0 for v in zero.values())
     later = {**ref, "mu_l": np.clip(t - 0.5, 0.0, None)}
-    err = A.observable_errors(later, ref)
+    err = O.observable_errors(later, ref)
     assert err["t_onset"] == pytest.approx(0.1)
     assert err["mu_l"] == pytest.approx(0.1 * math.sqrt(6 / 10))  # 6 of 10 times differ
 
@@ -101,9 +102,9 @@ def test_observable_errors_and_onset() -> None:
 def test_study_sweep_on_tiny_settings(glass: Path, tmp_path: Path) -> None:
     budget = A.Budget(
         name="tiny", sweeps={}, t_max=1.0, T0=0.5, interval=0.1,
-        reference=A.StudySetting(512, 64, 2e-3),
-        variants=(A.StudySetting(512, 64, 4e-3),),
-        replica=A.StudySetting(512, 64, 4e-3), replica_seeds=(1, 2),
+        reference=O.StudySetting(512, 64, 2e-3),
+        variants=(O.StudySetting(512, 64, 4e-3),),
+        replica=O.StudySetting(512, 64, 4e-3), replica_seeds=(1, 2),
         scenes=("PT",),
     )  # fmt: skip
     glass_dir = glass.parent

@@ -20,7 +20,7 @@ import pytest
 import sph_reference as ref
 
 from spinodal import _engine as E
-from spinodal.riemann import exact_riemann, sod_l1_errors, star_state
+from spinodal.validation.riemann import exact_riemann, sod_l1_errors, star_state
 
 THREADS = 2
 

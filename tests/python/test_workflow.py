@@ -413,10 +413,11 @@ def test_dry_run_accuracy(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stdout + proc.stderr
     out = proc.stdout
     assert (
-        "python -m spinodal.accuracy --problems sod,sound,conduction,thermostat,study"
-        " --budget full --jobs 1 --cost wall_s --out-dir results/accuracy/budget~full" in out
+        "python -m spinodal.validation.work_precision"
+        " --problems sod,sound,conduction,thermostat,study --budget full --jobs 1"
+        " --cost wall_s --out-dir results/accuracy/budget~full" in out
     )
-    assert "python -m spinodal.stability --budget full --jobs 1" in out
+    assert "python -m spinodal.validation.stability --budget full --jobs 1" in out
     for name in ("sod", "sound", "conduction", "thermostat", "study"):
         assert f"docs/accuracy/work_precision_{name}.png" in out
     assert "docs/accuracy/stability_map.png" in out and "docs/accuracy/index.md" in out

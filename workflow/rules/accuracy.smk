@@ -1,5 +1,6 @@
-# Work-precision sweeps (spinodal.accuracy) and the stability map (spinodal.stability) of
-# the engine, and the target `accuracy` that copies their figures and tables into
+# Work-precision sweeps (spinodal.validation.work_precision) and the stability map
+# (spinodal.validation.stability) of the engine, and the target `accuracy` that copies
+# their figures and tables into
 # docs/accuracy/ with an index:
 #
 #   nice -n 19 snakemake --cores 2 accuracy            # small budget: 8-11 min of 2 cores
@@ -15,7 +16,7 @@
 rule work_precision:
     input:
         code=package_code(
-            "accuracy", "riemann", "glass", "io", "analysis", "engine", "config", "figures"
+            *VALIDATION_WORK_PRECISION, "glass", "io", "analysis", "engine", "config", "figures"
         ),
     output:
         csv=f"{ACCURACY_DIR}/work_precision.csv",
@@ -47,7 +48,7 @@ rule work_precision:
 
 rule stability_map:
     input:
-        code=package_code("stability", "accuracy", "glass", "io", "analysis", "figures"),
+        code=package_code(*VALIDATION_STABILITY, "glass", "io", "analysis", "figures"),
     output:
         csv=f"{STABILITY_DIR}/stability.csv",
         pdf=f"{STABILITY_DIR}/stability_map.pdf",

@@ -45,9 +45,23 @@ ENGINE_ID = ENGINE["id"]
 
 
 def package_code(*modules):
-    """Paths of the package modules an analysis step runs (only those present)."""
+    """Paths of the package modules an analysis step runs ("validation/stability" for a
+    module of a subpackage); a name without its file is an error, not a silent skip."""
     paths = [_SRC / f"{name}.py" for name in modules]
-    return [str(p) for p in paths if p.is_file()]
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        raise WorkflowError(f"package_code: no such module {', '.join(missing)}")
+    return [str(p) for p in paths]
+
+
+# The validation modules (python/spinodal/validation) each validation step runs.
+VALIDATION_WORK_PRECISION = [
+    f"validation/{m}"
+    for m in ("work_precision", "analytic_cases", "study_observables", "sweep_tools", "riemann")
+]
+VALIDATION_STABILITY = [
+    f"validation/{m}" for m in ("stability", "stability_plot", "study_observables", "sweep_tools")
+]
 
 
 def fmt(value):
@@ -205,12 +219,12 @@ def accuracy_commands(jobs):
     budget, cost = ACCURACY["budget"], ACCURACY["cost"]
     return {
         "work_precision": (
-            f"python -m spinodal.accuracy --problems {','.join(ACCURACY_PROBLEMS)}"
+            f"python -m spinodal.validation.work_precision --problems {','.join(ACCURACY_PROBLEMS)}"
             f" --budget {budget} --jobs {jobs} --cost {cost} --out-dir {ACCURACY_DIR}"
             f" --glass-dir {ACCURACY_GLASSES}"
         ),
         "stability_map": (
-            f"python -m spinodal.stability --budget {ACCURACY['stability_budget']} --jobs {jobs}"
+            f"python -m spinodal.validation.stability --budget {ACCURACY['stability_budget']} --jobs {jobs}"
             f" --out-dir {STABILITY_DIR} --glass-dir {STABILITY_GLASSES}"
         ),
     }

@@ -64,7 +64,7 @@ rule paper_check_reduce:
 rule paper_check_table:
     input:
         study=f"{PC_DIR}/{{part}}/variant~{{variant}}/study.nc",
-        code=package_code("paper_check", "fits", "study"),
+        code=package_code("validation/paper_check", "fits", "study"),
     output:
         md=f"{PC_DIR}/{{part}}/variant~{{variant}}/paper_check.md",
         csv=f"{PC_DIR}/{{part}}/variant~{{variant}}/paper_check.csv",
@@ -76,7 +76,7 @@ rule paper_check_table:
     conda:
         "../envs/spinodal.yaml"
     shell:
-        "python -m spinodal.paper_check --study {input.study} --out {output.md} > {log} 2>&1"
+        "python -m spinodal.validation.paper_check --study {input.study} --out {output.md} > {log} 2>&1"
 
 
 rule paper_check_figure:
@@ -124,7 +124,7 @@ rule model_study:
         tables=expand(
             f"{PC_DIR}/model_study/variant~{{variant}}/paper_check.csv", variant=PC_VARIANTS
         ),
-        code=package_code("paper_check"),
+        code=package_code("validation/paper_check"),
     output:
         f"{PC_DOCS}/model_study.md",
     params:
@@ -138,5 +138,5 @@ rule model_study:
     conda:
         "../envs/spinodal.yaml"
     shell:
-        "python -m spinodal.paper_check --combine {params.variants}"
+        "python -m spinodal.validation.paper_check --combine {params.variants}"
         " --variants-config {params.config} --out {output} > {log} 2>&1"

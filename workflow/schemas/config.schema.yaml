@@ -115,11 +115,11 @@ properties:
     default: {budget: small, jobs: 2, cost: wall_s}
     properties:
       budget:
-        description: budget of spinodal.accuracy and spinodal.stability
+        description: budget of spinodal.validation.work_precision and spinodal.validation.stability
         enum: [small, full]
         default: small
       stability_budget:
-        description: budget of spinodal.stability alone (by default the budget above)
+        description: budget of spinodal.validation.stability alone (by default the budget above)
         enum: [small, full]
       jobs: {type: integer, minimum: 1, default: 2, description: runs side by side}
       cost:

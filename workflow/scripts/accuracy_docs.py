@@ -18,7 +18,7 @@ from typing import Any
 import pandas as pd
 
 from spinodal import _engine
-from spinodal.stability import study_range_failures
+from spinodal.validation.stability import study_range_failures
 
 PROBLEM_TEXT = {
     "sod": "Sod shock tube (γ = 2) at t = 0.1: L1 errors of ρ, v_x and P",
@@ -109,7 +109,7 @@ def write_index(
         "and copied their PNG figures and CSV tables here (the PDFs stay in results/).",
         f"Commit {_git_commit()}, {now}; engine {_engine_text()}; {_cpu()}.",
         "",
-        "## Work precision (`python -m spinodal.accuracy`)",
+        "## Work precision (`python -m spinodal.validation.work_precision`)",
         "",
         "Error against the cost of one run (one thread), log-log; lines join the resolutions",
         "at one N_ngb and Δt_max. Study: the grey band is the spread between glass seeds.",
@@ -129,7 +129,7 @@ def write_index(
     stability_csv = next((Path(t) for t in tables if Path(t).name == "stability.csv"), None)
     if stability_csv is not None:
         lines += [
-            "## Stability map (`python -m spinodal.stability`)",
+            "## Stability map (`python -m spinodal.validation.stability`)",
             "",
             "Short quenches of small glasses far beyond the study's parameters: T0 x coupling,",
             "time-step setting x N_ngb, glass jitter x T0 ([stability.csv](stability.csv)).",

@@ -37,7 +37,7 @@ A failure inside the study's range (T0 in 0.6 .. 1.0, ST, PT or τ in 10⁻⁴ .
 failure on stderr (with ``--strict`` it then exits with status 4, after writing its
 outputs).
 
-``python -m spinodal.stability --out-dir DIR [--budget small|full]`` writes
+``python -m spinodal.validation.stability --out-dir DIR [--budget small|full]`` writes
 ``DIR/stability.csv`` and ``DIR/stability_map.pdf`` / ``.png``; ``small`` has 94 cells,
 ``full`` 652 (1970 s on two cores, 2026-12-16). Besides the three panels above, the
 thermostat panel is repeated for every viscosity option (sound speed x Balsara switch),
@@ -75,7 +75,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from spinodal.stability_plot import plot_stability_map
+from spinodal.validation.stability_plot import plot_stability_map
 
 __all__ = [
     "BUDGETS",
@@ -557,7 +557,8 @@ def stability_map(
     log: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
     """Run every cell of a budget; one row per (panel, cell) with its outcome."""
-    from spinodal.accuracy import _glass_task, _map
+    from spinodal.validation.study_observables import glass_task
+    from spinodal.validation.sweep_tools import map_tasks
 
     b = BUDGETS[budget] if isinstance(budget, str) else budget
     log = log or (lambda s: None)
@@ -565,7 +566,7 @@ def stability_map(
     cells = list(dict.fromkeys(c for _, c in pairs))
     keys = sorted({(c.n, c.n_ngb, c.seed) for c in cells}, key=lambda k: -k[0] * k[1])
     start = time.perf_counter()
-    paths = _map(_glass_task, [(*k, str(glass_dir)) for k in keys], jobs)
+    paths = map_tasks(glass_task, [(*k, str(glass_dir)) for k in keys], jobs)
     glasses = dict(zip(keys, paths, strict=True))
     log(f"[stability] {len(keys)} glasses ready ({time.perf_counter() - start:.0f} s)")
 
@@ -593,7 +594,7 @@ def study_range_failures(df: pd.DataFrame) -> pd.DataFrame:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m spinodal.stability", description=__doc__.split("\n\n")[0]
+        prog="python -m spinodal.validation.stability", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--out-dir", required=True, type=Path)
     parser.add_argument("--budget", choices=sorted(BUDGETS), default="small")

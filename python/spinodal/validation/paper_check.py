@@ -11,7 +11,7 @@ N_ngb = 250) and gives, for every run, the numbers the paper's time axis rests o
 - Table II's reflection points t1, t2 of ρ_l (:func:`spinodal.fits.reflection_points`)
   beside the paper's.
 
-``python -m spinodal.paper_check --study STUDY.nc --out PAPER_CHECK.md`` writes the
+``python -m spinodal.validation.paper_check --study STUDY.nc --out PAPER_CHECK.md`` writes the
 table as Markdown and CSV (beside it); the workflow target ``paper_check`` does this
 and draws the Fig. 3, 6 and 7 analogues (workflow/rules/paper_check.smk).
 """
@@ -201,7 +201,7 @@ def model_study_markdown(tables: dict[str, pd.DataFrame], variants: dict[str, An
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m spinodal.paper_check", description=__doc__.split("\n\n")[0]
+        prog="python -m spinodal.validation.paper_check", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--study", type=Path, help="reduced paper-check runs")
     parser.add_argument("--out", required=True, type=Path, help="Markdown table (CSV beside)")

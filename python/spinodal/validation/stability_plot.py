@@ -1,4 +1,5 @@
-"""The figure of the stability map (spinodal.stability): one coloured cell map per panel."""
+"""The figure of the stability map (spinodal.validation.stability): one coloured cell map
+per panel."""
 
 from __future__ import annotations
 
