@@ -254,6 +254,23 @@ def test_density_and_forces_match_brute_force(
         np.testing.assert_allclose(sim.vsig, r.vsig, rtol=1e-12)
         # The Courant limit min_i C h_i / vsig_i.
         assert sim.limits["courant"] == pytest.approx(np.min(p.courant * h / r.vsig), rel=1e-12)
+        # The continuity equation in its grad-h form, which predicts h and enters the
+        # temperature-change limit: drho_i/dt = f_i sum_j m_j v_ij . grad_i W(r_ij, h_i).
+        d, dist = ref.separations(pos, BOX_A)
+        inside = (dist < h[:, None]) & (dist > 0.0)
+        F_i = np.where(
+            inside, ref.kernel_gradient_factor(np.where(inside, dist, 1.0), h[:, None]), 0.0
+        )
+        v_dot_r = np.einsum("ijk,ijk->ij", vel[:, None, :] - vel[None, :, :], d)
+        drho_dt = fgrad * np.sum(mass[None, :] * F_i * v_dot_r, axis=1)
+        assert np.max(np.abs(sim.drho_dt - drho_dt)) <= 1e-12 * np.max(np.abs(drho_dt))
+        # The temperature-change limit min_i f T_i / |dT_i/dt| from the brute-force rates,
+        # dT/dt = (du/dt + a drho/dt) / k_b (eq. 13): a wrong sign of the a term fails.
+        dT_dt = (dudt + eos.a * drho_dt) / eos.k_b
+        limit = np.min(p.temperature_factor * T / np.abs(dT_dt))
+        assert sim.limits["temperature"] == pytest.approx(limit, rel=1e-10)
+        wrong_sign = np.min(p.temperature_factor * T / np.abs(dudt - eos.a * drho_dt) * eos.k_b)
+        assert abs(wrong_sign / limit - 1.0) > 1e-3
 
 
 # --------------------------------------------------------- (b) lattice density

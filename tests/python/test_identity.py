@@ -12,16 +12,15 @@ from __future__ import annotations
 import json
 import re
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
 import yaml
+from cli_helpers import spinodal_cli, stop_after_checkpoint
 
 from spinodal import identity
 from spinodal.glass import make_glass
@@ -135,29 +134,13 @@ def _config(tau: float = 0.05, t_max: float = 0.5) -> dict:
     }
 
 
-def _cli(*args: str | Path) -> subprocess.Popen:
-    return subprocess.Popen(  # noqa: S603
-        [sys.executable, "-m", "spinodal.cli", *map(str, args)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
 def _interrupted_run(cfg: Path, ic: Path, out: Path) -> None:
     """Start a run and stop it with SIGTERM once it has written a checkpoint."""
-    proc = _cli("run", cfg, "--ic", ic, "--out", out)
-    deadline = time.time() + 60
-    while not checkpoint_path(out).exists() and time.time() < deadline:
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + signal.SIGTERM, err
-    assert checkpoint_path(out).exists()
+    stop_after_checkpoint(spinodal_cli("run", cfg, "--ic", ic, "--out", out), out)
 
 
 def _refused(cfg: Path, ic: Path, out: Path) -> str:
-    proc = _cli("run", cfg, "--ic", ic, "--out", out)
+    proc = spinodal_cli("run", cfg, "--ic", ic, "--out", out)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 2, err
     assert "not resuming a checkpoint" in err and "--restart" in err
@@ -197,7 +180,7 @@ def test_checkpoint_resumes_only_what_matches(glass_file: Path, tmp_path: Path) 
     assert "engine (source_hash: unknown" in _refused(cfg, glass_file, out)
 
     # --restart starts afresh, with the new configuration, and leaves no checkpoint.
-    proc = _cli("run", other_cfg, "--ic", glass_file, "--out", out, "--restart")
+    proc = spinodal_cli("run", other_cfg, "--ic", glass_file, "--out", out, "--restart")
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
     assert "resuming" not in err and not ckpt.exists()

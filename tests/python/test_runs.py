@@ -6,17 +6,13 @@ minute on two cores.
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
 import yaml
+from cli_helpers import spinodal_cli, stop_after_checkpoint
 
 from spinodal.glass import make_glass
 from spinodal.io import read_initial_conditions, write_initial_conditions
@@ -103,18 +99,6 @@ def test_quench_with_each_thermostat(glass_file: Path, tmp_path: Path, thermosta
     assert np.all(ds.rho.values > 0) and ds.pos.shape == (2, N_SMALL, 3)
 
 
-def _run_cli(args: list[str], **kwargs) -> subprocess.Popen:
-    env = dict(os.environ)
-    return subprocess.Popen(
-        [sys.executable, "-m", "spinodal.cli", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-        **kwargs,
-    )
-
-
 def test_killed_run_resumes_to_the_same_result(glass_file: Path, tmp_path: Path) -> None:
     cfg = small_config(
         time={"dt_max": 5e-4, "t_max": 0.5},
@@ -128,18 +112,10 @@ def test_killed_run_resumes_to_the_same_result(glass_file: Path, tmp_path: Path)
     Run(cfg, glass_file, ref).execute()
 
     out = tmp_path / "killed.nc"
-    proc = _run_cli(["run", str(cfg_path), "--ic", str(glass_file), "--out", str(out)])
-    # Stop it once it has made progress (a checkpoint exists), but before it ends.
-    deadline = time.time() + 60
-    while not checkpoint_path(out).exists() and time.time() < deadline:
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + signal.SIGTERM, err
+    stop_after_checkpoint(spinodal_cli("run", cfg_path, "--ic", glass_file, "--out", out), out)
     assert not out.exists(), "a killed run must not leave a file that looks complete"
-    assert checkpoint_path(out).exists()
 
-    resumed = _run_cli(["run", str(cfg_path), "--ic", str(glass_file), "--out", str(out)])
+    resumed = spinodal_cli("run", cfg_path, "--ic", glass_file, "--out", out)
     _, err = resumed.communicate(timeout=120)
     assert resumed.returncode == 0, err
     assert "resuming" in err
@@ -155,7 +131,7 @@ def test_bad_config_is_refused_before_any_work(glass_file: Path, tmp_path: Path)
     bad = tmp_path / "bad.yaml"
     bad.write_text("thermostat: {kind: timescale, T0: 0.8, tau: -1}\nsph: {n_ngb: 0}\n")
     out = tmp_path / "never.nc"
-    proc = _run_cli(["run", str(bad), "--ic", str(glass_file), "--out", str(out)])
+    proc = spinodal_cli("run", bad, "--ic", glass_file, "--out", out)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 2
     assert "thermostat.tau" in err and "sph.n_ngb" in err and "> 0" in err
@@ -163,13 +139,13 @@ def test_bad_config_is_refused_before_any_work(glass_file: Path, tmp_path: Path)
     # A missing IC file and a dense IC (rho0 >= 1/b) are refused too, naming the problem.
     good = tmp_path / "good.yaml"
     good.write_text(yaml.safe_dump(small_config()))
-    proc = _run_cli(["run", str(good), "--ic", str(tmp_path / "none.nc"), "--out", str(out)])
+    proc = spinodal_cli("run", good, "--ic", tmp_path / "none.nc", "--out", out)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 2 and "none.nc" in err
     dense = read_initial_conditions(glass_file)
     dense.mass = dense.mass * 5.0  # rho0 = 2.5 > 1/b = 2
     write_initial_conditions(tmp_path / "dense.nc", dense)
-    proc = _run_cli(["run", str(good), "--ic", str(tmp_path / "dense.nc"), "--out", str(out)])
+    proc = spinodal_cli("run", good, "--ic", tmp_path / "dense.nc", "--out", out)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 2 and "eos.b" in err
     assert not out.exists()
