@@ -300,15 +300,8 @@ inline KernelSums kernel_sums(double q) {
   return {w, 3.0 * w - (56.0 / 3.0) * q * q * (1.0 + 5.0 * q) * t5};
 }
 
-// rho_i(h_i) and drho_i/dh_i at the present h of every particle, every pair once: the
-// pass that serves almost every step, since h was predicted from continuity. Writes
-// p.rho and (in units of -norm h^-4, scaled below) the h derivative into `drho_dh`.
-// div v_i and |curl v_i| (balsara.hpp) of one particle at its final h, from every image
-// of its neighbours in `cells` (which must cover h): the slow path for the particles the
-// Newton solve moved, whose sums from the pair pass belong to the predicted h. Only h_i
-// enters (grad_i W(r_ij, h_i)), so nothing else changes.
-// div v_i and |curl v_i| from the sums of m_j gradient_shape(q) times v_ij . r_ij and
-// v_ij x r_ij over the neighbours, at the particle's final h.
+// div v_i and |curl v_i| (balsara.hpp) from the sums of m_j gradient_shape(q) times
+// v_ij . r_ij and v_ij x r_ij over the neighbours, at the particle's final h.
 inline void store_velocity_gradient(Particles& p, std::size_t i, double div, double cx, double cy,
                                     double cz) {
   const double inv_h = 1.0 / p.h[i], inv_h2 = inv_h * inv_h;
@@ -317,6 +310,10 @@ inline void store_velocity_gradient(Particles& p, std::size_t i, double div, dou
   p.curl_v[i] = scale * std::sqrt(cx * cx + cy * cy + cz * cz);
 }
 
+// div v_i and |curl v_i| of one particle at its final h, from every image of its
+// neighbours in `cells` (which must cover h): the slow path for the particles the Newton
+// solve moved past the cell's buffer, whose sums from the pair pass belong to the
+// predicted h. Only h_i enters (grad_i W(r_ij, h_i)), so nothing else changes.
 void velocity_gradient_of(Particles& p, const CellGrid& grid, std::size_t i,
                           const std::vector<NeighbourCell>& cells) {
   const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
@@ -369,6 +366,9 @@ void velocity_gradient_from_buffer(Particles& p, std::size_t i, const DensityBuf
   store_velocity_gradient(p, i, div, cx, cy, cz);
 }
 
+// rho_i(h_i) and drho_i/dh_i at the present h of every particle, every pair once: the
+// pass that serves almost every step, since h was predicted from continuity. Writes
+// p.rho and (in units of -norm h^-4, scaled below) the h derivative into `drho_dh`.
 // With kVelocity, also div v and curl v (balsara.hpp), every pair once, in the same pass.
 template <bool kVelocity>
 void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
