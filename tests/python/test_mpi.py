@@ -152,9 +152,14 @@ def _wait_for_lock_release(out: Path, timeout_s: float = 60.0) -> None:
 def test_killed_mpi_run_resumes_on_other_rank_counts(glass_file: Path, tmp_path: Path) -> None:
     cfg = _config(
         tmp_path,
-        time={"dt_max": 5e-4, "t_max": 0.4},
+        time={"dt_max": 5e-4, "t_max": 0.6},
         output={"interval": 0.05, "snapshots": [0.2, 0.4]},
-        checkpoint={"interval_wall_s": 0.3},
+        # Checkpoints often, and a run long enough that one exists well before its end. With
+        # t_max = 0.4 and a checkpoint every 0.3 s the test failed once in a fresh clone on
+        # a quiet host: no checkpoint after the kill. The likeliest cause is a run that
+        # ended before the loop saw its only checkpoint. Not proven; the assertion after
+        # the loop now names that case.
+        checkpoint={"interval_wall_s": 0.05},
     )
     ref = tmp_path / "ref.nc"
     _run(1, cfg, glass_file, ref)
@@ -170,7 +175,8 @@ def test_killed_mpi_run_resumes_on_other_rank_counts(glass_file: Path, tmp_path:
         )
         deadline = time.time() + 120
         while not checkpoint_path(out).exists() and time.time() < deadline:
-            time.sleep(0.05)
+            time.sleep(0.01)
+        assert proc.poll() is None, "the run ended before it could be killed: make it longer"
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=60)
         # Open MPI starts the ranks through its own daemon, outside mpirun's process group:
