@@ -5,7 +5,8 @@
 #   snakemake --cores 2 model_study    # every variant, at T0 = 0.8 -> docs/paper_check/
 #
 # Read by workflow/rules/paper_check.smk (another file: --config paper_check=FILE).
-# Paths: results/paper_check/variant~V/seed~S/T0~X/thermostat~K/tau~Y/run.nc; the glass
+# Paths: results/paper_check/runs/variant~V/seed~S/T0~X/thermostat~K/tau~Y/t_max~Z/run.nc
+# (the check and the model study share the runs they have in common); the glass
 # is the study's rule (results/glass/N~100000/ngb~250/seed~S/glass.nc), made once.
 
 n_particles: 100000        # the paper's N
@@ -28,11 +29,15 @@ check:
     - {T0: 0.6, couplings: [ST, PT], t_max: 2.5}
 
 # The controlled study: one model choice varied at a time (sph and noise keys of
-# docs/config.md), each run for these scenes and seeds.
+# docs/config.md), each run for these scenes and seeds (issue 9: ST to t = 1.5 for the
+# onset and Table I's beta, PT to t = 4 for Table II's t1 and t2). The glass-seed spread
+# is measured on the paper check's variant, with three seeds.
 model_study:
   seeds: [1]
+  seeds_by_variant: {paper: [1, 2, 3]}
   scenes:
-    - {T0: 0.8, couplings: [ST], t_max: 1.0}
+    - {T0: 0.8, couplings: [ST], t_max: 1.5}
+    - {T0: 0.8, couplings: [PT], t_max: 4.0}
 
 # Each variant states every choice it makes, so that its meaning does not change with
 # the defaults (docs/paper_check/model_study.md has the results).
@@ -49,4 +54,18 @@ variants:
   # The paper check: the defaults and the paper's glass scatter, 3.5e-4 at N = 1e5.
   paper:
     sph: {viscosity_sound_speed: gadget2, balsara: true}
+    noise: {sigma_rho: 3.5e-4}
+  # The paper's variant with one choice changed each.
+  # The h solve to one neighbour in N_ngb = 250 (Gadget-2's MaxNumNgbDeviation = 1),
+  # instead of the engine's 1e-4 (0.025 neighbours).
+  paper_h_one_neighbour:
+    sph: {viscosity_sound_speed: gadget2, balsara: true, h_tolerance: 4.0e-3}
+    noise: {sigma_rho: 3.5e-4}
+  # The glass's residual velocities removed.
+  paper_zero_velocities:
+    sph: {viscosity_sound_speed: gadget2, balsara: true}
+    noise: {sigma_rho: 3.5e-4, velocities: zero}
+  # The adiabatic sound speed in the viscosity.
+  paper_adiabatic:
+    sph: {viscosity_sound_speed: adiabatic, balsara: true}
     noise: {sigma_rho: 3.5e-4}

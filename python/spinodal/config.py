@@ -112,6 +112,16 @@ class SphConfig(_Section):
             "a particle's own Wendland C4 kernel holds 20.6 of its masses"
         ),
     )
+    h_tolerance: float = Field(
+        1.0e-4,
+        gt=0,
+        lt=0.1,
+        description=(
+            "relative tolerance of the h solve: |(4π/3) h³ ρ − N_ngb m| <= this × N_ngb m. "
+            "Gadget-2 accepts a deviation of MaxNumNgbDeviation neighbours (a parameter "
+            "the paper does not state); 1/N_ngb is a deviation of one neighbour"
+        ),
+    )
     alpha_visc: float = _number(
         1.0, "artificial viscosity strength α (Gadget-2 form, eq. 11)", ge=0
     )

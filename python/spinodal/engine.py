@@ -43,6 +43,7 @@ def make_params(config: RunConfig) -> _engine.Params:
     p.a, p.b, p.k_b = config.eos.a, config.eos.b, config.eos.k_b
     p.n_ngb = config.sph.n_ngb
     p.alpha_visc = config.sph.alpha_visc
+    p.h_tolerance = config.sph.h_tolerance
     p.viscosity_sound_speed = _SOUND_SPEEDS[config.sph.viscosity_sound_speed]
     p.gadget_gamma = config.sph.gadget_gamma
     p.balsara = config.sph.balsara

@@ -6,13 +6,12 @@
 
 rule paper_check_run_config:
     output:
-        f"{PC_DIR}/{{part}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/config.yaml",
+        f"{PC_DIR}/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/config.yaml",
     wildcard_constraints:
-        part="check|model_study",
         seed=r"\d+",
         thermostat="timescale|scaling|none",
     log:
-        f"results/logs/paper_check/{{part}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}.config.log",
+        f"results/logs/paper_check/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.config.log",
     params:
         yaml=pc_run_config_yaml,
     localrule: True
@@ -24,14 +23,13 @@ rule paper_check_run_config:
 
 rule paper_check_run:
     input:
-        config=f"{PC_DIR}/{{part}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/config.yaml",
+        config=f"{PC_DIR}/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/config.yaml",
         glass=PC_GLASS,
     output:
-        f"{PC_DIR}/{{part}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/run.nc",
+        f"{PC_DIR}/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/run.nc",
     log:
-        f"results/logs/paper_check/{{part}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}.log",
+        f"results/logs/paper_check/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.log",
     wildcard_constraints:
-        part="check|model_study",
         seed=r"\d+",
         thermostat="timescale|scaling|none",
     params:

@@ -24,23 +24,29 @@ def _couplings(scene):
     return out
 
 
+def pc_seeds(variant, part):
+    """Glass seeds of one variant: `seeds`, or the variant's own in `seeds_by_variant`."""
+    block = PAPER_CHECK[part]
+    return block.get("seeds_by_variant", {}).get(variant, block["seeds"])
+
+
+def pc_run(variant, seed, T0, kind, tau, t_max):
+    """The run file of one paper-check run. The path holds every setting that tells two
+    runs apart, so the check and the model study share the runs they have in common."""
+    return (
+        f"{PC_DIR}/runs/variant~{variant}/seed~{seed}/T0~{fmt(T0)}/"
+        f"thermostat~{kind}/tau~{tau}/t_max~{fmt(t_max)}/run.nc"
+    )
+
+
 def pc_runs(variant, part):
     """Run files of one variant for the scenes and seeds of `check` or `model_study`."""
-    block = PAPER_CHECK[part]
     return [
-        f"{PC_DIR}/{part}/variant~{variant}/seed~{seed}/T0~{fmt(scene['T0'])}/"
-        f"thermostat~{kind}/tau~{tau}/run.nc"
-        for seed in block["seeds"]
-        for scene in block["scenes"]
+        pc_run(variant, seed, scene["T0"], kind, tau, scene["t_max"])
+        for seed in pc_seeds(variant, part)
+        for scene in PAPER_CHECK[part]["scenes"]
         for kind, tau in _couplings(scene)
     ]
-
-
-def _scene_t_max(part, T0, kind, tau):
-    for scene in PAPER_CHECK[part]["scenes"]:
-        if math.isclose(float(scene["T0"]), T0) and (kind, tau) in _couplings(scene):
-            return float(scene["t_max"])
-    raise WorkflowError(f"paper check: no {part} scene for T0 = {T0}, {kind}, tau = {tau}")
 
 
 def pc_run_config_yaml(wildcards):
@@ -54,7 +60,7 @@ def pc_run_config_yaml(wildcards):
         "conduction": {"kappa0": float(PAPER_CHECK["kappa0"])},
         "thermostat": thermostat,
         "quench": {"T0": T0},
-        "time": {"t_max": _scene_t_max(wildcards.part, T0, wildcards.thermostat, wildcards.tau)},
+        "time": {"t_max": float(wildcards.t_max)},
     }
     cfg = deep_merge(cfg, PAPER_CHECK["run"])
     cfg = deep_merge(cfg, PAPER_CHECK["variants"][wildcards.variant])
