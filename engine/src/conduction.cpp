@@ -81,12 +81,14 @@ void ConductionStepper::rate(const Particles& p, const Params& params, const dou
 }
 
 int ConductionStepper::increment(const Particles& p, const Params& params, double dt,
-                                 const double* u, const double* source, double* du) {
+                                 const double* u, const double* source, double* du,
+                                 const ConductionSync* sync) {
   if (!(params.physics.conduction && params.kappa0 > 0.0)) return 0;
   // The explicit limit at the present smoothing lengths (timestep.cpp has the reason).
   double h_min = std::numeric_limits<double>::infinity();
 #pragma omp parallel for schedule(static) reduction(min : h_min)
   for (std::size_t i = 0; i < p.n; ++i) h_min = std::min(h_min, p.h[i]);
+  if (sync) h_min = sync->global_min(h_min);
   const double dt_explicit =
       params.conduction_factor * h_min * h_min * params.eos.k_b / params.kappa0;
   const int s = rkl2_stages(dt, dt_explicit);
@@ -97,7 +99,8 @@ int ConductionStepper::increment(const Particles& p, const Params& params, doubl
   double *l0 = l0_.data(), *l = l_.data();
   std::copy(u, u + p.n, y0);
   // L(Y) = conduction rate + the constant source (the rest of du/dt).
-  auto full_rate = [&](const double* y, double* out) {
+  auto full_rate = [&](double* y, double* out) {
+    if (sync) sync->ghost_values(y);
     rate(p, params, y, out);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) out[i] += source[i];

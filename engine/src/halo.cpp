@@ -223,6 +223,20 @@ void Halo::update_after_density(Particles& p, const Domain& d, bool velocity_gra
   stats_.seconds += seconds_since(t0);
 }
 
+void Halo::update_ghost_values(double* values, const Domain& d) {
+  const auto t0 = Clock::now();
+  std::vector<std::vector<double>> rows(d.size());
+  for (int r = 0; r < d.size(); ++r) {
+    rows[r].reserve(send_[r].size());
+    for (std::size_t i : send_[r]) rows[r].push_back(values[i]);
+    stats_.sent_doubles += static_cast<long>(rows[r].size());
+  }
+  std::vector<int> recv_rows;
+  const std::vector<double> recv = exchange_rows(d.comm(), rows, 1, recv_rows);
+  for (std::size_t k = 0; k < ghost_slot_.size(); ++k) values[ghost_slot_[k]] = recv[k];
+  stats_.seconds += seconds_since(t0);
+}
+
 void Halo::drop(Particles& p) {
   if (ghost_.size() == p.n && !ghost_slot_.empty()) {
     std::vector<std::size_t> keep;

@@ -82,9 +82,6 @@ Simulation::Simulation(std::size_t n, const double* pos, const double* vel, cons
                        bool distributed)
     : params_(params), box_(box), n_global_(n) {
   check_params(params, box, n);
-  // RKL2's stages would each need the ghosts' u: across ranks, conduction stays in the
-  // force pass (docs/mpi.md).
-  if (distributed) params_.conduction_integrator = ConductionIntegrator::in_force_pass;
 #ifdef _OPENMP
   if (params.threads > 0) omp_set_num_threads(params.threads);
 #endif
@@ -198,15 +195,17 @@ void Simulation::add_conduction_rate(double dt) {
   const auto t0 = Clock::now();
   conduction_du_.resize(p_.n);
   // The hydrodynamic du/dt of this force pass is the source (conduction.hpp).
-  conduction_stages_ =
-      conduction_.increment(p_, params_, dt, p_.u.data(), p_.dudt.data(), conduction_du_.data());
+  const double comm0 = timers_.communication;
+  conduction_stages_ = conduction_.increment(p_, params_, dt, p_.u.data(), p_.dudt.data(),
+                                             conduction_du_.data(), conduction_sync_);
   conduction_stages_total_ += conduction_stages_;
   if (conduction_stages_ > 0) {
     const double inv_dt = 1.0 / dt;
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < p_.n; ++i) p_.dudt[i] += conduction_du_[i] * inv_dt;
   }
-  timers_.conduction += seconds_since(t0);
+  // (The stages' exchanges across ranks count as communication.)
+  timers_.conduction += seconds_since(t0) - (timers_.communication - comm0);
 }
 
 void Simulation::refresh_derived() { update_thermodynamics(p_, params_, p_.u.data(), time_); }
@@ -357,24 +356,37 @@ void Simulation::prepare_forces() {
   compute_state(0.0);
   limits_ = global_time_step();
   if (conduction) {
-    std::vector<double> hydro_dudt = p_.dudt;
     if (!limits_.rkl2) {
       // An explicit first step: the rate itself, as the force pass would have added it.
-      conduction_du_.resize(p_.n);
-      conduction_.rate(p_, params_, p_.u.data(), conduction_du_.data());
-      for (std::size_t i = 0; i < p_.n; ++i) p_.dudt[i] += conduction_du_[i];
-      limits_ = next_time_step(p_, params_);
-      if (limits_.rkl2) limits_ = next_time_step(p_, params_, false);
+      if (mpi_) {
+        // Across ranks the recorded pairs went with the ghosts: the force pass again,
+        // with conduction inside it.
+        compute_state(0.0);
+      } else {
+        conduction_du_.resize(p_.n);
+        conduction_.rate(p_, params_, p_.u.data(), conduction_du_.data());
+        for (std::size_t i = 0; i < p_.n; ++i) p_.dudt[i] += conduction_du_[i];
+      }
+      limits_ = global_time_step();
+      if (limits_.rkl2) limits_ = global_time_step(false);
     } else {
       // The RKL2 rate belongs to the first step, whose length it changes through the
       // temperature-change limit: once more with the shorter step if it does.
+      const std::vector<double> hydro_dudt = p_.dudt;
+      auto add_rate = [&](double dt) {
+        if (mpi_) {
+          compute_state(dt);  // the stages need the ghosts, gone with the last pass
+        } else {
+          p_.dudt = hydro_dudt;
+          add_conduction_rate(dt);
+        }
+      };
       double dt = limits_.dt;
-      add_conduction_rate(dt);
-      TimeStepLimits with_rate = next_time_step(p_, params_);
+      add_rate(dt);
+      TimeStepLimits with_rate = global_time_step();
       if (with_rate.dt < dt) {
         dt = with_rate.dt;
-        p_.dudt = hydro_dudt;
-        add_conduction_rate(dt);
+        add_rate(dt);
       }
       with_rate.dt = dt;  // the step the rate was made for
       with_rate.rkl2 = true;
@@ -500,13 +512,13 @@ void Simulation::distributed_thermostat(double dt) {
 }
 
 TimeStepLimits Simulation::global_time_step(bool rkl2_before) const {
-  TimeStepLimits l = next_time_step(p_, params_, rkl2_before);
-  if (!mpi_) return l;
-  // Conduction is in the force pass across ranks (no RKL2): every limit is a minimum.
-  double v[6] = {l.dt,         l.courant,     l.acceleration,
-                 l.conduction, l.temperature, l.conduction_explicit};
-  reduce_min(v, 6);
-  return {v[0], v[1], v[2], v[3], v[4], v[5], false};
+  ParticleLimits m = particle_limits(p_, params_);
+  // Across ranks, every limit is the minimum over all ranks, and so is the RKL2 choice
+  // made from them: every rank takes the same step, with the same stages.
+  double v[4] = {m.courant, m.acceleration, m.conduction_explicit, m.temperature};
+  reduce_min(v, 4);
+  m = {v[0], v[1], v[2], v[3]};
+  return combine_limits(m, params_, rkl2_before);
 }
 
 #ifndef SPINODAL_MPI

@@ -9,7 +9,9 @@
 //   if an h grew past the halo margin anywhere: widen the margin, redo from exchange 1
 //   halo exchange 2: h, rho, f, div v, curl v of the ghosts
 //   equation of state for all, force pass (pairs with ghosts counted for the own side;
-//   what the pass adds to ghosts is dropped with them), ghosts removed.
+//   what the pass adds to ghosts is dropped with them)
+//   RKL2 conduction, if this step takes it: each stage exchanges the ghosts' values
+//   ghosts removed.
 #include <mpi.h>
 
 #include <algorithm>
@@ -71,6 +73,7 @@ struct Simulation::Distributed {
   long migrated = 0;
   double imbalance = 1.0;
   std::vector<double> h_predicted;
+  ConductionSync conduction_sync;
 };
 
 void finalize_mpi() {
@@ -98,6 +101,17 @@ void Simulation::start_distributed() {
   for (std::size_t i = 0; i < p_.n; ++i)
     if (d.owner_of(p_.pos.x()[i], p_.pos.y()[i], p_.pos.z()[i]) == d.rank()) keep.push_back(i);
   keep_particles(p_, keep);
+  // RKL2 across ranks (conduction.hpp): its stages run while the ghosts are present.
+  mpi_->conduction_sync.global_min = [this](double v) {
+    reduce_min(&v, 1);
+    return v;
+  };
+  mpi_->conduction_sync.ghost_values = [this](double* values) {
+    const double before = mpi_->halo.stats().seconds;
+    mpi_->halo.update_ghost_values(values, mpi_->domain);
+    timers_.communication += mpi_->halo.stats().seconds - before;
+  };
+  conduction_sync_ = &mpi_->conduction_sync;
 }
 
 void Simulation::reduce_max(double* values, int count) const {
@@ -125,7 +139,6 @@ void Simulation::reduce_min(double* values, int count) const {
 }
 
 void Simulation::compute_state_distributed(double dt) {
-  (void)dt;  // conduction is in the force pass: no RKL2 rate to add
   Distributed& m = *mpi_;
   Domain& d = m.domain;
   Halo& halo = m.halo;
@@ -188,8 +201,14 @@ void Simulation::compute_state_distributed(double dt) {
   timers_.density += seconds_since(t0) - (halo.stats().seconds - halo_before);
   t0 = Clock::now();
   const double cpu0 = cpu_seconds();
-  compute_forces(p_, grid_, params_, nullptr, halo.ghost_flags().data());
+  // RKL2 steps: the pass records the conduction pairs, those with ghosts included.
+  compute_forces(p_, grid_, params_, limits_.rkl2 ? &conduction_.pairs() : nullptr,
+                 halo.ghost_flags().data());
   timers_.compute_cpu += cpu_seconds() - cpu0;
+  timers_.forces += seconds_since(t0);
+  // The RKL2 stages exchange the ghosts' values, so they run before the ghosts go.
+  if (dt > 0.0 && limits_.rkl2) add_conduction_rate(dt);
+  t0 = Clock::now();
   halo.drop(p_);
   check_forces_finite();
   timers_.forces += seconds_since(t0);

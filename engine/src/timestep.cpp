@@ -8,7 +8,7 @@
 
 namespace spinodal {
 
-TimeStepLimits next_time_step(const Particles& p, const Params& params, bool rkl2_before) {
+ParticleLimits particle_limits(const Particles& p, const Params& params) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   double courant = inf, accel = inf, cond = inf, thermal = inf;
   const bool momentum = params.physics.momentum;
@@ -38,9 +38,15 @@ TimeStepLimits next_time_step(const Particles& p, const Params& params, bool rkl
       if (dT_dt != 0.0) thermal = std::min(thermal, thermal_factor * p.T[i] / std::abs(dT_dt));
     }
   }
+  return {courant, accel, cond, thermal};
+}
+
+TimeStepLimits combine_limits(const ParticleLimits& m, const Params& params, bool rkl2_before) {
+  const bool conduction = params.physics.conduction && params.kappa0 > 0.0;
+  const double cond = m.conduction_explicit;
   // RKL2 (conduction.hpp) takes conduction steps up to (s^2 + s - 2)/4 times the explicit
   // limit in s stages; `automatic` uses it only where the explicit limit would bind.
-  const double hydro = std::min({params.dt_max, courant, accel, thermal});
+  const double hydro = std::min({params.dt_max, m.courant, m.acceleration, m.temperature});
   bool rkl2 = false;
   switch (params.conduction_integrator) {
     case ConductionIntegrator::rkl2:
@@ -55,7 +61,11 @@ TimeStepLimits next_time_step(const Particles& p, const Params& params, bool rkl
   double cond_limit = rkl2 ? rkl2_max_step(cond, params.conduction_max_stages) : cond;
   if (rkl2 && !rkl2_before) cond_limit = std::min(cond_limit, 2.0 * cond);
   const double dt = std::min(hydro, cond_limit);
-  return {dt, courant, accel, cond_limit, thermal, cond, rkl2};
+  return {dt, m.courant, m.acceleration, cond_limit, m.temperature, cond, rkl2};
+}
+
+TimeStepLimits next_time_step(const Particles& p, const Params& params, bool rkl2_before) {
+  return combine_limits(particle_limits(p, params), params, rkl2_before);
 }
 
 }  // namespace spinodal

@@ -192,10 +192,7 @@ class Run:
         ic, self.noise_record = apply_noise(self.ic, self.config)
         sim = engine.make_simulation(ic, params, distributed=self.distributed)
         if self.distributed and self.root:
-            note = ""
-            if self.config.conduction.integrator != "explicit" and self.config.conduction.kappa0:
-                note = "; conduction in the force pass (no RKL2 across ranks)"
-            print(f"[run] {sim.ranks} MPI ranks{note}", file=self.log, flush=True)
+            print(f"[run] {sim.ranks} MPI ranks", file=self.log, flush=True)
         state = None if self.restart else self._load_checkpoint()
         if state is None:
             if self.config.quench is not None:

@@ -3,10 +3,10 @@
 // scene takes 20 steps (the converging flow 40) both ways; positions, velocities, u, h and rho must
 // agree at round-off, and the distributed run must keep every particle, the masses and the total
 // momentum (migration loses nothing). Scenes: a quench of a jittered lattice with a time-scale
-// thermostat (global mean T) and conduction; a box of one cell, whose whole domain belongs to one
-// rank (the others own nothing); sparse kernels wider than a domain (every particle a ghost of
-// every rank, several periodic images); particles streaming across the domains (migration every
-// step); a converging flow (repartition).
+// thermostat (global mean T) and conduction, in the force pass and by RKL2 stages; a box of one
+// cell, whose whole domain belongs to one rank (the others own nothing); sparse kernels wider than
+// a domain (every particle a ghost of every rank, several periodic images); particles streaming
+// across the domains (migration every step); a converging flow (repartition).
 #include <mpi.h>
 
 #include <algorithm>
@@ -118,7 +118,7 @@ std::vector<double> by_id(const Simulation& s, const std::string& field) {
 }
 
 void run_scene(const Scene& sc, int steps, double tol, bool expect_empty = false,
-               bool expect_migration = false, bool expect_rebalance = false) {
+               bool expect_migration = false, bool expect_rebalance = false, int min_stages = 0) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
@@ -140,11 +140,17 @@ void run_scene(const Scene& sc, int steps, double tol, bool expect_empty = false
   for (const char* f : {"pos", "vel", "u", "h", "rho", "mass"}) got.push_back(dist.gather(f));
   if (rank != 0) return;
 
-  Params serial_params = sc.params;
-  serial_params.conduction_integrator = ConductionIntegrator::in_force_pass;  // as across ranks
   Simulation serial(sc.n, sc.pos.data(), sc.vel.data(), sc.mass.data(), sc.u.data(), sc.box,
-                    serial_params);
+                    sc.params);
   serial.advance_steps(steps);
+  if (min_stages > 0) {
+    // RKL2 across ranks: every rank took the serial run's stages, and more than two.
+    check::truth(dist.conduction_stages_total() == serial.conduction_stages_total(),
+                 (sc.name + ": the serial run's RKL2 stages").c_str());
+    check::truth(serial.conduction_stages_total() >= static_cast<long>(min_stages) * steps,
+                 (sc.name + ": RKL2 took its stages").c_str());
+    std::printf("  RKL2 stages: %ld in %d steps\n", serial.conduction_stages_total(), steps);
+  }
   std::printf(
       "%s (N = %zu, %d ranks, %ld empty at the end, %ld migrations, %ld ghosts, %ld halo "
       "exchanges redone, %ld rebalances):\n",
@@ -189,6 +195,16 @@ int main(int argc, char** argv) {
     quench.params.T0 = 0.8;
     quench.params.tau = 0.05;
     run_scene(quench, 20, 1e-9);
+
+    // RKL2 conduction across ranks (conduction.hpp): a strong conduction on a temperature
+    // wave, so that each step takes several stages, each exchanging the ghosts' values.
+    Scene hot = lattice("RKL2 conduction", 12, 0.4, 0.01, 6);
+    hot.params.n_ngb = 50;
+    hot.params.kappa0 = 2.0;
+    hot.params.conduction_integrator = ConductionIntegrator::rkl2;
+    for (std::size_t i = 0; i < hot.n; ++i)
+      hot.u[i] *= 1.0 + 0.5 * std::sin(2.0 * 3.141592653589793 * hot.pos[3 * i]);
+    run_scene(hot, 20, 1e-9, false, false, false, 3);
 
     Scene one_cell = lattice("one cell", 4, 0.3, 0.05, 2);
     one_cell.params.n_ngb = 30;  // > 4 pi W(0) / 3 = 20.6: below, the self term alone is too much

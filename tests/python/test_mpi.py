@@ -57,7 +57,6 @@ def _config(tmp_path: Path, **sections: dict) -> Path:
         "quench": {"T0": 0.8},
         "time": {"dt_max": 2e-3, "t_max": 0.1},
         "output": {"interval": 0.02, "snapshots": [0.04, 0.1]},
-        # Across ranks conduction is in the force pass; the serial run must match it.
         "conduction": {"integrator": "explicit"},
         "threads": 1,
     }
@@ -117,9 +116,14 @@ def _largest_differences(a: xr.Dataset, b: xr.Dataset) -> dict[str, float]:
     return out
 
 
-@pytest.mark.parametrize("ranks", [2, 3])
-def test_mpi_run_writes_the_serial_run_file(glass_file: Path, tmp_path: Path, ranks: int) -> None:
-    cfg = _config(tmp_path)
+@pytest.mark.parametrize(("ranks", "integrator"), [(2, "explicit"), (3, "explicit"), (2, "rkl2")])
+def test_mpi_run_writes_the_serial_run_file(
+    glass_file: Path, tmp_path: Path, ranks: int, integrator: str
+) -> None:
+    # RKL2 (conduction.hpp) across ranks: every stage exchanges the ghosts' energies; a
+    # strong conduction makes each step take several stages.
+    kappa0 = 2.0 if integrator == "rkl2" else 0.05
+    cfg = _config(tmp_path, conduction={"integrator": integrator, "kappa0": kappa0})
     serial, dist = tmp_path / "serial.nc", tmp_path / f"mpi{ranks}.nc"
     _run(1, cfg, glass_file, serial)
     err = _run(ranks, cfg, glass_file, dist)

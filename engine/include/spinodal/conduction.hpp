@@ -27,6 +27,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "spinodal/cell_grid.hpp"
@@ -42,6 +43,14 @@ int rkl2_stages(double dt, double dt_explicit);
 // The longest step s stages can take.
 double rkl2_max_step(double dt_explicit, int stages);
 
+// What RKL2 needs from the other ranks of a distributed run (simulation_mpi.cpp): the
+// smallest h over all of them, so that every rank takes the same stages, and, before each
+// stage's rate, the stage values of the ghosts from their owners. A serial run has none.
+struct ConductionSync {
+  std::function<double(double)> global_min;   // the minimum of a value over the ranks
+  std::function<void(double*)> ghost_values;  // values[ghost] = values[its owner's copy]
+};
+
 class ConductionStepper {
  public:
   // The part du of the change of the internal energies u over dt that conduction makes,
@@ -51,8 +60,10 @@ class ConductionStepper {
   // The source carries the coupling of the two to second order. In as many stages as the
   // explicit limit at the present h needs. Returns the number of stages taken (0, and du
   // untouched, when conduction is off).
+  // Across ranks (`sync` given) p holds the ghosts too, and the pairs include theirs;
+  // du is right for the own particles only.
   int increment(const Particles& p, const Params& params, double dt, const double* u,
-                const double* source, double* du);
+                const double* source, double* du, const ConductionSync* sync = nullptr);
 
   // du/dt of conduction for internal energies u at the stored pairs.
   void rate(const Particles& p, const Params& params, const double* u, double* dudt);

@@ -13,7 +13,8 @@
 // Two exchanges per step: exchange() before the density pass sends positions, predicted
 // velocities, masses, h and predicted u (the ghosts' density-pass sums are discarded);
 // update_after_density() sends h, rho, f, div v and curl v, from which each rank computes
-// the ghosts' P, T, c and Balsara factors itself, for the force pass.
+// the ghosts' P, T, c and Balsara factors itself, for the force pass. RKL2 conduction adds
+// one exchange of a single value per ghost for each of its stages.
 #pragma once
 
 #include <mpi.h>
@@ -45,6 +46,9 @@ class Halo {
   const std::vector<unsigned char>& ghost_flags() const { return ghost_; }
   // h, rho, f (and div v, curl v when velocity_gradient) of every ghost from its owner.
   void update_after_density(Particles& p, const Domain& domain, bool velocity_gradient);
+  // values[ghost] from its owner's values, for every ghost: one array (conduction's
+  // RKL2 stages, conduction.hpp).
+  void update_ghost_values(double* values, const Domain& domain);
   // Removes the ghosts, keeping the rank's own particles in their present order.
   void drop(Particles& p);
   std::size_t n_owned() const { return n_owned_; }

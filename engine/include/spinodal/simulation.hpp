@@ -183,6 +183,7 @@ class Simulation {
     void operator()(Distributed* d) const;  // where Distributed is complete
   };
   std::unique_ptr<Distributed, DistributedDeleter> mpi_;
+  const ConductionSync* conduction_sync_ = nullptr;  // across ranks: RKL2's exchanges
 };
 
 // MPI, if this process started it (a distributed Simulation does): finalize at a clean

@@ -19,9 +19,20 @@ struct TimeStepLimits {
   bool rkl2;                   // conduction by RKL2 in the next step (conduction.hpp)
 };
 
-// `rkl2_before`: the step just taken had RKL2 conduction (for the switch from explicit
-// conduction to RKL2, whose first step is capped at twice the explicit limit: its opening
+// The particles' own minima, before dt_max and the choice of conduction integrator
+// (across ranks, each rank's minima are reduced first: simulation_mpi.cpp).
+struct ParticleLimits {
+  double courant, acceleration, conduction_explicit, temperature;
+};
+ParticleLimits particle_limits(const Particles& p, const Params& params);
+
+// The step from the minima over every particle (of every rank), and whether it takes
+// conduction by RKL2. `rkl2_before`: the step just taken had RKL2 conduction (for the switch from
+// explicit conduction to RKL2, whose first step is capped at twice the explicit limit: its opening
 // half kick still uses the explicit rate).
+TimeStepLimits combine_limits(const ParticleLimits& m, const Params& params,
+                              bool rkl2_before = true);
+// Both in one, for one rank or a serial run.
 TimeStepLimits next_time_step(const Particles& p, const Params& params, bool rkl2_before = true);
 
 }  // namespace spinodal
