@@ -357,36 +357,23 @@ void Simulation::prepare_forces() {
   limits_ = global_time_step();
   if (conduction) {
     if (!limits_.rkl2) {
-      // An explicit first step: the rate itself, as the force pass would have added it.
-      if (mpi_) {
-        // Across ranks the recorded pairs went with the ghosts: the force pass again,
-        // with conduction inside it.
-        compute_state(0.0);
-      } else {
-        conduction_du_.resize(p_.n);
-        conduction_.rate(p_, params_, p_.u.data(), conduction_du_.data());
-        for (std::size_t i = 0; i < p_.n; ++i) p_.dudt[i] += conduction_du_[i];
-      }
+      // An explicit first step: the force pass again, with conduction inside it, as the
+      // steps that follow compute it (the recorded pairs hold float coefficients, and
+      // across ranks they went with the ghosts).
+      compute_state(0.0);
       limits_ = global_time_step();
       if (limits_.rkl2) limits_ = global_time_step(false);
     } else {
       // The RKL2 rate belongs to the first step, whose length it changes through the
-      // temperature-change limit: once more with the shorter step if it does.
-      const std::vector<double> hydro_dudt = p_.dudt;
-      auto add_rate = [&](double dt) {
-        if (mpi_) {
-          compute_state(dt);  // the stages need the ghosts, gone with the last pass
-        } else {
-          p_.dudt = hydro_dudt;
-          add_conduction_rate(dt);
-        }
-      };
+      // temperature-change limit: once more with the shorter step if it does. The state
+      // is computed again with the step known (across ranks the stages need the ghosts,
+      // gone with the first pass; serially the same, so that both agree).
       double dt = limits_.dt;
-      add_rate(dt);
+      compute_state(dt);
       TimeStepLimits with_rate = global_time_step();
       if (with_rate.dt < dt) {
         dt = with_rate.dt;
-        add_rate(dt);
+        compute_state(dt);
       }
       with_rate.dt = dt;  // the step the rate was made for
       with_rate.rkl2 = true;

@@ -194,7 +194,7 @@ int main(int argc, char** argv) {
     quench.params.thermostat = ThermostatKind::timescale;
     quench.params.T0 = 0.8;
     quench.params.tau = 0.05;
-    run_scene(quench, 20, 1e-9);
+    run_scene(quench, 20, 1e-12);
 
     // RKL2 conduction across ranks (conduction.hpp): a strong conduction on a temperature
     // wave, so that each step takes several stages, each exchanging the ghosts' values.
@@ -204,19 +204,19 @@ int main(int argc, char** argv) {
     hot.params.conduction_integrator = ConductionIntegrator::rkl2;
     for (std::size_t i = 0; i < hot.n; ++i)
       hot.u[i] *= 1.0 + 0.5 * std::sin(2.0 * 3.141592653589793 * hot.pos[3 * i]);
-    run_scene(hot, 20, 1e-9, false, false, false, 3);
+    run_scene(hot, 20, 1e-12, false, false, false, 3);
 
     Scene one_cell = lattice("one cell", 4, 0.3, 0.05, 2);
     one_cell.params.n_ngb = 30;  // > 4 pi W(0) / 3 = 20.6: below, the self term alone is too much
-    run_scene(one_cell, 20, 1e-9, true);
+    run_scene(one_cell, 20, 1e-12, true);
 
-    run_scene(sparse("wide kernels", 300, 80, 3), 20, 1e-9);
+    run_scene(sparse("wide kernels", 300, 80, 3), 20, 1e-12);
 
     Scene stream = lattice("streaming", 10, 0.3, 0.0, 4);
     stream.params.n_ngb = 40;
     for (std::size_t i = 0; i < stream.n; ++i) stream.vel[3 * i] = 20.0;  // crosses domains
     stream.params.dt_max = 2e-3;
-    run_scene(stream, 20, 1e-9, false, true);
+    run_scene(stream, 20, 1e-12, false, true);
 
     // A flow converging on x = 0.7: the ranks' counts drift apart, the cells are
     // repartitioned (rebalance) and the particles follow (migration).
@@ -225,7 +225,7 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < converge.n; ++i)
       converge.vel[3 * i] = -0.6 * std::sin(2.0 * 3.141592653589793 * (converge.pos[3 * i] - 0.7));
     converge.params.dt_max = 2e-3;
-    run_scene(converge, 40, 1e-9, false, true, true);
+    run_scene(converge, 40, 1e-12, false, true, true);
   }
   int failures = check::failures;
   MPI_Bcast(&failures, 1, MPI_INT, 0, MPI_COMM_WORLD);
