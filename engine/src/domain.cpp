@@ -65,11 +65,15 @@ void Domain::partition(const std::vector<std::int64_t>& weight) {
   for (std::int64_t w : weight) total += w;
   const double per_rank = std::max<double>(1.0, static_cast<double>(total)) / size_;
   std::int64_t before = 0;
+  std::vector<double> share(size_, 0.0);
   for (int c : curve_) {
     const double middle = static_cast<double>(before) + 0.5 * static_cast<double>(weight[c]);
     owner_[c] = std::min(size_ - 1, static_cast<int>(middle / per_rank));
     before += weight[c];
+    share[owner_[c]] += static_cast<double>(weight[c]);
   }
+  // What whole cells allow (one cell holding everything cannot be split).
+  partition_imbalance_ = std::max(1.0, *std::max_element(share.begin(), share.end()) / per_rank);
 }
 
 void Domain::partition_all(const double* x, const double* y, const double* z, std::size_t n) {
@@ -85,10 +89,51 @@ double Domain::imbalance(std::size_t n_local) const {
   return static_cast<double>(largest) / mean;
 }
 
+void Domain::record_work(const Particles& p, const CellGrid& grid, const unsigned char* ghost) {
+  if (size_ == 1) return;
+  work_.assign(n_cells_, 0);
+  std::vector<NeighbourCell> cells;
+  for (int c = 0; c < grid.n_cells(); ++c) {
+    const std::size_t begin = grid.cell_begin(c), end = grid.cell_end(c);
+    if (begin == end) continue;
+    std::int64_t candidates = -1;  // counted once per grid cell, when it holds own particles
+    for (std::size_t i = begin; i < end; ++i) {
+      if (ghost[i]) continue;
+      if (candidates < 0) {
+        grid.neighbour_cells(c, grid.cell_hmax(c), cells);
+        candidates = 0;
+        for (const NeighbourCell& nc : cells)
+          candidates += static_cast<std::int64_t>(nc.end - nc.begin);
+      }
+      // (The rank's grid may cut the box differently from the domain: by position.)
+      work_[cell_of(p.pos.x()[i], p.pos.y()[i], p.pos.z()[i])] += candidates;
+    }
+  }
+}
+
+double Domain::work_imbalance(std::size_t n_local) const {
+  if (work_.empty()) return imbalance(n_local);
+  std::int64_t local = 0;
+  for (std::int64_t w : work_) local += w;
+  std::int64_t largest = 0, total = 0;
+  MPI_Allreduce(&local, &largest, 1, MPI_INT64_T, MPI_MAX, comm_);
+  MPI_Allreduce(&local, &total, 1, MPI_INT64_T, MPI_SUM, comm_);
+  if (total <= 0) return 1.0;
+  return static_cast<double>(largest) * size_ / static_cast<double>(total);
+}
+
 bool Domain::rebalance_if_needed(const Particles& p) {
-  if (size_ == 1 || imbalance(p.n) <= 1.0 + threshold_) return false;
+  // Only when the balance got worse than the last partition could make it: a partition
+  // that cannot do better is not redone every step.
+  if (size_ == 1) return false;
+  last_work_imbalance_ = work_imbalance(p.n);
+  if (last_work_imbalance_ <= (1.0 + threshold_) * partition_imbalance_) return false;
   std::vector<std::int64_t> local(n_cells_, 0), weight(n_cells_, 0);
-  for (std::size_t i = 0; i < p.n; ++i) ++local[cell_of(p.pos.x()[i], p.pos.y()[i], p.pos.z()[i])];
+  if (!work_.empty())
+    local = work_;
+  else
+    for (std::size_t i = 0; i < p.n; ++i)
+      ++local[cell_of(p.pos.x()[i], p.pos.y()[i], p.pos.z()[i])];
   MPI_Allreduce(local.data(), weight.data(), n_cells_, MPI_INT64_T, MPI_SUM, comm_);
   partition(weight);
   ++rebalances_;

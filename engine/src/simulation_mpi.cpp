@@ -3,13 +3,14 @@
 // reductions and the gather of fields to rank 0. Built only with SPINODAL_MPI.
 //
 // One distributed compute_state:
-//   wrap, rebalance if the ranks' counts drifted apart, migrate (domain.hpp)
+//   wrap, rebalance if the ranks' work drifted apart, migrate (domain.hpp)
 //   halo exchange 1: ghosts with positions, v_pred, m, h, u_pred (halo.hpp)
 //   cell sort of own particles + ghosts, density pass for the own particles
 //   if an h grew past the halo margin anywhere: widen the margin, redo from exchange 1
 //   halo exchange 2: h, rho, f, div v, curl v of the ghosts
 //   equation of state for all, force pass (pairs with ghosts counted for the own side;
 //   what the pass adds to ghosts is dropped with them)
+//   the work of the own particles recorded for the next repartition (domain.hpp)
 //   RKL2 conduction, if this step takes it: each stage exchanges the ghosts' values
 //   ghosts removed.
 #include <mpi.h>
@@ -206,6 +207,10 @@ void Simulation::compute_state_distributed(double dt) {
                  halo.ghost_flags().data());
   timers_.compute_cpu += cpu_seconds() - cpu0;
   timers_.forces += seconds_since(t0);
+  // The weights of the next repartition (domain.hpp).
+  t0 = Clock::now();
+  d.record_work(p_, grid_, halo.ghost_flags().data());
+  timers_.neighbour_search += seconds_since(t0);
   // The RKL2 stages exchange the ghosts' values, so they run before the ghosts go.
   if (dt > 0.0 && limits_.rkl2) add_conduction_rate(dt);
   t0 = Clock::now();
@@ -228,6 +233,7 @@ MpiStats Simulation::mpi_stats() const {
   out.rebalances = mpi_->domain.rebalances();
   out.halo_margin = mpi_->margin;
   out.imbalance = mpi_->imbalance;
+  out.work_imbalance = mpi_->domain.last_work_imbalance();
   return out;
 }
 

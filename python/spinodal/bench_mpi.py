@@ -9,8 +9,9 @@ costs:
   and reductions over the benchmark's wall time (which includes waiting for the slowest
   rank inside those calls);
 - ``imbalance``: the largest rank's compute time (neighbour search, density, forces,
-  conduction) over the mean (1 = balanced), and ``particle_imbalance`` likewise for the
-  particles owned;
+  conduction) over the mean (1 = balanced), ``particle_imbalance`` likewise for the
+  particles owned, and ``work_imbalance`` for the counted pair work the domains are cut by
+  (domain.hpp, last step);
 - ``halo_ghosts_per_step`` (summed over ranks), ``halo_ghosts_per_particle`` and
   ``halo_mb_per_step``: the halo volume.
 """
@@ -69,6 +70,7 @@ def rank_figures(
         "compute_cpu_s_sum": round(cpu_sum, 4),
         "imbalance": round(compute_max / (compute_sum / ranks), 4) if compute_sum > 0 else 1.0,
         "particle_imbalance": round(n_max / (sim.n_global / ranks), 4),
+        "work_imbalance": round(float(stats["work_imbalance"]), 4),
         "halo_ghosts_per_step": round(ghosts_sum / steps, 1),
         "halo_ghosts_per_particle": round(ghosts_sum / steps / sim.n_global, 4),
         "halo_mb_per_step": round(doubles_sum * 8 / steps / 1e6, 3),

@@ -307,6 +307,7 @@ PYBIND11_MODULE(_engine, m) {
                                d["rebalances"] = m.rebalances;
                                d["halo_margin"] = m.halo_margin;
                                d["imbalance"] = m.imbalance;
+                               d["work_imbalance"] = m.work_imbalance;
                                return d;
                              })
       .def(

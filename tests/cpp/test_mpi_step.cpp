@@ -223,7 +223,7 @@ int main(int argc, char** argv) {
     Scene converge = lattice("converging", 10, 0.3, 0.0, 5);
     converge.params.n_ngb = 40;
     for (std::size_t i = 0; i < converge.n; ++i)
-      converge.vel[3 * i] = -0.6 * std::sin(2.0 * 3.141592653589793 * (converge.pos[3 * i] - 0.7));
+      converge.vel[3 * i] = -1.5 * std::sin(2.0 * 3.141592653589793 * (converge.pos[3 * i] - 0.7));
     converge.params.dt_max = 2e-3;
     run_scene(converge, 40, 1e-12, false, true, true);
   }

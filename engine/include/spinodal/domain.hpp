@@ -3,15 +3,19 @@
 // The periodic box is cut into the cells of the neighbour-search grid of a serial run
 // (about Params::cell_particles particles each, from the global particle count). The cells
 // are ordered along a Morton (Z-order) curve, and every rank owns one contiguous stretch
-// of that curve, cut so that each stretch holds about the same weight: the particle
-// count, which is what the pair passes cost at a fixed N_ngb (a liquid cell holds more
-// particles than a vapour cell and costs more in proportion). A rank may own cells and
-// no particles (a domain that emptied); nothing assumes otherwise. Cutting the curve
-// keeps domains compact, so halos stay thin.
+// of that curve, cut so that each stretch holds about the same weight. A rank may own
+// cells and no particles (a domain that emptied); nothing assumes otherwise. Cutting the
+// curve keeps domains compact, so halos stay thin.
 //
-// The partition is recomputed when the particle counts of the ranks differ by more than
-// `rebalance_threshold` (max over mean), from an exact (integer) histogram, so that every
-// rank computes the same partition.
+// The weight is the work the pair passes did on the cell's particles in the last step:
+// for each particle, the candidates its neighbour-grid cell examines within the cell's
+// largest h (record_work). A vapour particle, with its wide kernel, examines more
+// candidates than a liquid one, and the balance shifts as the fluid demixes. The work is
+// counted, not timed, so that every run (and every rank) computes the same partition
+// from an exact integer histogram. Before the first pass, the weight is the particle count.
+//
+// The partition is recomputed when the ranks' work (max over mean) exceeds what the last
+// partition reached by more than the factor 1 + `rebalance_threshold`.
 #pragma once
 
 #include <mpi.h>
@@ -20,6 +24,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "spinodal/cell_grid.hpp"
 #include "spinodal/particles.hpp"
 
 namespace spinodal {
@@ -52,9 +57,17 @@ class Domain {
   // Positions must lie in the box. Returns the number of particles that left.
   std::size_t migrate(Particles& p);
 
+  // Records the work of this rank's own particles in the pass just made on `grid`, which
+  // holds the own particles and the ghosts (flags `ghost`).
+  void record_work(const Particles& p, const CellGrid& grid, const unsigned char* ghost);
+
   // Largest ratio of a rank's particle count to the mean (1 = balanced), collective.
   double imbalance(std::size_t n_local) const;
+  // The same for the recorded work (the particle count before any is recorded), collective.
+  double work_imbalance(std::size_t n_local) const;
   long rebalances() const { return rebalances_; }
+  // The work imbalance rebalance_if_needed last saw (before any repartition).
+  double last_work_imbalance() const { return last_work_imbalance_; }
 
  private:
   void partition(const std::vector<std::int64_t>& weight);
@@ -66,8 +79,11 @@ class Domain {
   int n_cells_ = 0;
   std::size_t n_global_ = 0;
   double threshold_;
-  std::vector<int> curve_;  // cells in Morton order
-  std::vector<int> owner_;  // rank owning each cell
+  std::vector<int> curve_;          // cells in Morton order
+  std::vector<int> owner_;          // rank owning each cell
+  std::vector<std::int64_t> work_;  // work of this rank's particles by cell (empty: none yet)
+  double last_work_imbalance_ = 1.0;
+  double partition_imbalance_ = 1.0;  // max over mean of the weights the last partition cut
   long rebalances_ = 0;
 };
 

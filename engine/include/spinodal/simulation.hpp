@@ -50,6 +50,7 @@ struct MpiStats {
   long rebalances = 0;                  // repartitions of the cells
   double halo_margin = 0.0;             // the present margin (halo.hpp)
   double imbalance = 1.0;               // largest owned count over the mean, all ranks (last step)
+  double work_imbalance = 1.0;  // the same for the counted pair work (domain.hpp), last step
 };
 
 class Simulation {
