@@ -91,6 +91,9 @@ double Domain::imbalance(std::size_t n_local) const {
 
 void Domain::record_work(const Particles& p, const CellGrid& grid, const unsigned char* ghost) {
   if (size_ == 1) return;
+  // The balance shifts over many steps: counting every kWorkInterval-th step is enough,
+  // and costs a tenth (1 % of a step at N = 1e5, N_ngb = 250, when counted every step).
+  if (work_counts_++ % kWorkInterval != 0) return;
   work_.assign(n_cells_, 0);
   std::vector<NeighbourCell> cells;
   for (int c = 0; c < grid.n_cells(); ++c) {
@@ -136,6 +139,9 @@ bool Domain::rebalance_if_needed(const Particles& p) {
       ++local[cell_of(p.pos.x()[i], p.pos.y()[i], p.pos.z()[i])];
   MPI_Allreduce(local.data(), weight.data(), n_cells_, MPI_INT64_T, MPI_SUM, comm_);
   partition(weight);
+  // Until the next count, the work of the cells this rank now owns.
+  if (!work_.empty())
+    for (int c = 0; c < n_cells_; ++c) work_[c] = owner_[c] == rank_ ? weight[c] : 0;
   ++rebalances_;
   return true;
 }

@@ -7,7 +7,8 @@
 // cells and no particles (a domain that emptied); nothing assumes otherwise. Cutting the
 // curve keeps domains compact, so halos stay thin.
 //
-// The weight is the work the pair passes did on the cell's particles in the last step:
+// The weight is the work the pair passes did on the cell's particles (counted every
+// tenth step):
 // for each particle, the candidates its neighbour-grid cell examines within the cell's
 // largest h (record_work). A vapour particle, with its wide kernel, examines more
 // candidates than a liquid one, and the balance shifts as the fluid demixes. The work is
@@ -82,6 +83,8 @@ class Domain {
   std::vector<int> curve_;          // cells in Morton order
   std::vector<int> owner_;          // rank owning each cell
   std::vector<std::int64_t> work_;  // work of this rank's particles by cell (empty: none yet)
+  static constexpr long kWorkInterval = 10;  // steps between two counts of the work
+  long work_counts_ = 0;
   double last_work_imbalance_ = 1.0;
   double partition_imbalance_ = 1.0;  // max over mean of the weights the last partition cut
   long rebalances_ = 0;
