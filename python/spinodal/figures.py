@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -42,213 +41,37 @@ import numpy as np
 import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter
 
 from spinodal.analysis import RHO_C_DEFAULT, density_slice
+from spinodal.figure_style import (
+    COLUMN,
+    PAGE,
+    PAPER_STYLE,
+    PAPER_T0,
+    T0_colors,
+    T0_note,
+    coexistence,
+    fast_slow,
+    figure_title,
+    has_run,
+    legend_order,
+    log_axes,
+    marker_style,
+    mean_over_seeds,
+    no_data,
+    phase_axes,
+    phase_track,
+    pick_T0,
+    style_rank,
+    tau_colors,
+    taus_at,
+)
 from spinodal.fits import reflection_points
 from spinodal.io import atomic_output
-from spinodal.study import iter_runs, resolution_text, tau_label, tau_of_run
+from spinodal.study import iter_runs, tau_label, tau_of_run
 from spinodal.tables import fit_early_stage
-from spinodal.theory import binodal_curve, critical_point, spinodal_curve
 
 __all__ = ["FIGURES", "PAPER_STYLE", "make_figure", "save_figure"]
-
-#: rcParams of the figures: serif text, inward ticks on all sides, thin lines.
-PAPER_STYLE: dict[str, Any] = {
-    "font.family": "serif",
-    "font.serif": ["DejaVu Serif"],
-    "mathtext.fontset": "dejavuserif",
-    "font.size": 8,
-    "axes.labelsize": 8,
-    "axes.titlesize": 8,
-    "legend.fontsize": 6,
-    "legend.frameon": False,
-    "xtick.labelsize": 7,
-    "ytick.labelsize": 7,
-    "xtick.direction": "in",
-    "ytick.direction": "in",
-    "xtick.top": True,
-    "ytick.right": True,
-    "xtick.minor.visible": True,
-    "ytick.minor.visible": True,
-    "axes.linewidth": 0.6,
-    "lines.linewidth": 0.8,
-    "lines.markersize": 2.5,
-    "savefig.dpi": 300,
-    "savefig.bbox": "tight",
-    "savefig.pad_inches": 0.03,
-}
-
-COLUMN = 3.4  # width of a PRE column, inches
-PAGE = 7.0  # width of a PRE page, inches
-PAPER_T0 = 0.8
-FAST_TAU = 1e-4
-SLOW_TAU = 10.0
-
-
-# --------------------------------------------------------------------------------------
-# Selection helpers
-
-
-def _mean_over_seeds(ds: xr.Dataset) -> xr.Dataset:
-    """Numeric variables averaged over the seed dim (if any); strings dropped."""
-    if "seed" not in ds.dims:
-        return ds
-    numeric = [v for v in ds.data_vars if ds[v].dtype.kind in "fiub" and "seed" in ds[v].dims]
-    out = ds[numeric].mean("seed", keep_attrs=True)
-    if "run_exists" in ds:
-        out["run_exists"] = ds["run_exists"].any("seed")
-    for v in ds.data_vars:
-        if "seed" not in ds[v].dims:
-            out[v] = ds[v]
-    out.attrs = dict(ds.attrs)
-    out.attrs["n_seeds"] = int(ds.sizes["seed"])
-    return out
-
-
-def _exists(ds: xr.Dataset, T0: float, tau: float) -> bool:
-    if T0 not in ds["T0"].values or tau not in ds["tau"].values:
-        return False
-    if "run_exists" not in ds:
-        return True
-    return bool(ds["run_exists"].sel(T0=T0, tau=tau).any())
-
-
-def _pick_T0(ds: xr.Dataset, T0: float) -> float:
-    values = np.asarray(ds["T0"].values, dtype=float)
-    return float(values[np.argmin(np.abs(values - T0))])
-
-
-def _taus_at(ds: xr.Dataset, T0: float) -> list[float]:
-    """Taus with a run at T0, ordered as in the paper's legends: PT, slow ... fast, ST."""
-    taus = [float(v) for v in ds["tau"].values if _exists(ds, T0, float(v))]
-    return sorted(taus, key=_legend_order)
-
-
-def _legend_order(tau: float) -> tuple[int, float]:
-    """Sort key: PT first, then the time scales from slow to fast, ST last."""
-    if math.isinf(tau):
-        return (0, 0.0)
-    if tau == 0:
-        return (2, 0.0)
-    return (1, -tau)
-
-
-def _log_axes(ax: Axes, x: bool = True, y: bool = True) -> None:
-    """Logarithmic axes with plain labels; minor ticks 2 and 5 labelled on short ranges."""
-    if x:
-        ax.set_xscale("log")
-        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-        ax.xaxis.set_minor_formatter(FuncFormatter(partial(_minor_label, limits=ax.get_xlim)))
-    if y:
-        ax.set_yscale("log")
-        ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-        ax.yaxis.set_minor_formatter(FuncFormatter(partial(_minor_label, limits=ax.get_ylim)))
-
-
-def _minor_label(value: float, _pos: int, limits: Callable[[], tuple[float, float]]) -> str:
-    lo, hi = limits()
-    if lo <= 0 or math.log10(hi / lo) > 1.5:
-        return ""
-    lead = round(value / 10 ** math.floor(math.log10(value) + 1e-9))
-    return f"{value:g}" if lead in (2, 5) else ""
-
-
-def _fast_slow(ds: xr.Dataset) -> tuple[float | None, float | None]:
-    """The couplings of Figs. 5-8: the paper's 1e-4 and 10, else the extremes present."""
-    taus = [float(v) for v in ds["tau"].values]
-    finite = [v for v in taus if 0 < v < math.inf]
-
-    def pick(want: float, extreme: Callable, limit: float) -> float | None:
-        if any(math.isclose(v, want) for v in finite):
-            return next(v for v in finite if math.isclose(v, want))
-        if finite:
-            return extreme(finite)
-        return limit if limit in taus else None
-
-    fast, slow = pick(FAST_TAU, min, 0.0), pick(SLOW_TAU, max, math.inf)
-    if fast is not None and fast == slow:
-        slow = math.inf if math.inf in taus else None
-    return fast, slow
-
-
-def _tau_colors(taus: Sequence[float]) -> dict[float, Any]:
-    """Colour per tau: plasma from fast (dark) to slow (light); PT black, ST grey."""
-    finite = sorted(v for v in taus if 0 < v < math.inf)
-    cmap = mpl.colormaps["plasma"]
-    colors: dict[float, Any] = {0.0: "0.45", math.inf: "black"}
-    if finite:
-        lo, hi = math.log10(finite[0]), math.log10(finite[-1])
-        for v in finite:
-            x = 0.5 if hi == lo else (math.log10(v) - lo) / (hi - lo)
-            colors[v] = cmap(0.05 + 0.8 * x)
-    return colors
-
-
-def _T0_colors(T0s: Sequence[float]) -> dict[float, Any]:
-    cmap = mpl.colormaps["viridis"]
-    values = sorted(T0s)
-    n = len(values)
-    return {v: cmap(0.9 * i / max(n - 1, 1)) for i, v in enumerate(values)}
-
-
-def _marker_style(tau: float, color: Any) -> dict[str, Any]:
-    """PT and ST as open dots (the paper's highlighting), the others filled."""
-    if tau == 0 or math.isinf(tau):
-        return {"color": color, "marker": "o", "mfc": "white", "mec": color, "ms": 2.8}
-    return {"color": color, "marker": "o", "mfc": color, "mec": color, "ms": 1.8}
-
-
-def _title(fig: Figure, ds: xr.Dataset, text: str) -> None:
-    fig.suptitle(f"{text}\n[{resolution_text(ds)}]", fontsize=7)
-
-
-def _no_data(ax: Axes, text: str) -> None:
-    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=7)
-    ax.set_xticks([])
-    ax.set_yticks([])
-    ax.minorticks_off()
-
-
-def _T0_note(requested: float, used: float) -> str:
-    if math.isclose(requested, used):
-        return f"$T_0 = {used:g}$"
-    return f"$T_0 = {used:g}$ (nearest to the requested {requested:g})"
-
-
-# --------------------------------------------------------------------------------------
-# Theory curves
-
-
-def _coexistence(ax: Axes, T_min: float = 0.1) -> None:
-    """Binodal (solid) and spinodal (dashed) of the vdW fluid, grey, and the critical point."""
-    T_c, rho_c, _ = critical_point()
-    T = T_c - (T_c - T_min) * np.linspace(0.0, 1.0, 90) ** 2  # dense near T_c
-    for curve, style in ((binodal_curve, "-"), (spinodal_curve, "--")):
-        for branch in curve(T):  # low- and high-density branches meet at T_c
-            ax.plot(branch, T, style, color="0.6", lw=0.7, zorder=0)
-    ax.plot([rho_c], [T_c], "o", color="0.6", ms=2, zorder=0)
-
-
-def _track(run: xr.Dataset, phase: str) -> tuple[np.ndarray, np.ndarray]:
-    rho = np.asarray(run[f"rho_{phase}"].values, dtype=float)
-    T = np.asarray(run[f"T_{phase}"].values, dtype=float)
-    ok = np.isfinite(rho) & np.isfinite(T)
-    if phase == "v" and "rho_l" in run:  # start both tracks with the liquid (demixing)
-        ok &= np.isfinite(np.asarray(run["rho_l"].values, dtype=float))
-    return rho[ok], T[ok]
-
-
-def _phase_axes(ax: Axes, tracks_T: list[np.ndarray]) -> None:
-    ax.set_xlabel(r"$\rho$")
-    ax.set_ylabel(r"$T$")
-    ax.set_xlim(0.0, 2.0)
-    values = np.concatenate([v for v in tracks_T if v.size] or [np.array([0.6, 1.2])])
-    lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
-    lo, hi = min(lo, critical_point()[0]), max(hi, critical_point()[0])
-    pad = 0.05 * (hi - lo)
-    ax.set_ylim(max(lo - pad, 0.0), hi + pad)
-
 
 # --------------------------------------------------------------------------------------
 # Figures
@@ -268,13 +91,13 @@ def fig1(ds: xr.Dataset, runs: Sequence[str | os.PathLike[str]] | None, T0: floa
             entries.append((float(run.attrs.get("T0", np.nan)), tau, Path(path)))
     if not entries:
         ax = fig.add_subplot()
-        _no_data(ax, "no run files with snapshots were given")
-        _title(fig, ds, "Fig. 1: density slices")
+        no_data(ax, "no run files with snapshots were given")
+        figure_title(fig, ds, "Fig. 1: density slices")
         return fig
     T0s = np.array(sorted({e[0] for e in entries}))
     T0_used = float(T0s[np.argmin(np.abs(T0s - T0))])
     chosen = {tau: path for t0, tau, path in entries if math.isclose(t0, T0_used)}
-    taus = sorted(chosen, key=_legend_order)
+    taus = sorted(chosen, key=legend_order)
 
     slices: dict[tuple[float, float], Any] = {}
     times: list[float] = []
@@ -327,8 +150,8 @@ def fig1(ds: xr.Dataset, runs: Sequence[str | os.PathLike[str]] | None, T0: floa
     if image is not None:
         bar = fig.colorbar(image, ax=fig.axes, fraction=0.02, pad=0.01)
         bar.set_label(r"$\rho$")
-    _title(fig, ds, f"Fig. 1: density slices (z-thickness 0.02, half box in y), "
-           f"{_T0_note(T0, T0_used)}")  # fmt: skip
+    figure_title(fig, ds, f"Fig. 1: density slices (z-thickness 0.02, half box in y), "
+           f"{T0_note(T0, T0_used)}")  # fmt: skip
     return fig
 
 
@@ -344,35 +167,36 @@ def _particle_mass(run: xr.Dataset, rho: np.ndarray, h: np.ndarray, n_ngb: float
 
 def fig2(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
     """Fig. 2: T-ρ tracks of both phases at T0 for every coupling, binodal and spinodal."""
-    ds = _mean_over_seeds(ds)
+    ds = mean_over_seeds(ds)
     fig = Figure(layout="constrained", figsize=(COLUMN, 2.8))
     ax = fig.add_subplot()
-    T0_used = _pick_T0(ds, T0)
-    taus = _taus_at(ds, T0_used)
-    colors = _tau_colors(taus)
-    _coexistence(ax)
+    T0_used = pick_T0(ds, T0)
+    taus = taus_at(ds, T0_used)
+    colors = tau_colors(taus)
+    coexistence(ax)
     temps = []
     for tau in taus:
         run = ds.sel(T0=T0_used, tau=tau)
         for phase in ("l", "v"):
-            rho, T = _track(run, phase)
+            rho, T = phase_track(run, phase)
             temps.append(T)
             ax.plot(rho, T, label=tau_label(tau) if phase == "l" else None,
-                    **_marker_style(tau, colors[tau]))  # fmt: skip
-    _phase_axes(ax, temps)
+                    **marker_style(tau, colors[tau]))  # fmt: skip
+    phase_axes(ax, temps)
     ax.axhline(T0_used, color="0.8", lw=0.5, ls=":", zorder=0)
     ax.legend(loc="upper right", ncol=2)
-    _title(fig, ds, f"Fig. 2: phase tracks (median ρ, mean T per phase), {_T0_note(T0, T0_used)}")
+    text = f"Fig. 2: phase tracks (median ρ, mean T per phase), {T0_note(T0, T0_used)}"
+    figure_title(fig, ds, text)
     return fig
 
 
 def _lengths(ds: xr.Dataset, T0: float, name: str, number: int) -> Figure:
-    ds = _mean_over_seeds(ds)
+    ds = mean_over_seeds(ds)
     fig = Figure(layout="constrained", figsize=(COLUMN, 3.0))
     ax = fig.add_subplot()
-    T0_used = _pick_T0(ds, T0)
-    taus = _taus_at(ds, T0_used)
-    colors = _tau_colors(taus)
+    T0_used = pick_T0(ds, T0)
+    taus = taus_at(ds, T0_used)
+    colors = tau_colors(taus)
     end = 0.0  # the highest last value of a curve (guides go above it)
     t_lo, t_hi = math.inf, 0.0
     t_all = np.asarray(ds["t"].values, dtype=float)
@@ -386,13 +210,13 @@ def _lengths(ds: xr.Dataset, T0: float, name: str, number: int) -> Figure:
         ok = np.isfinite(xi) & (xi > 0) & (t_all > 0)
         if ok.any():
             ax.plot(t_all[ok], xi[ok] * shift, label=tau_label(tau),
-                    **_marker_style(tau, colors[tau]))  # fmt: skip
+                    **marker_style(tau, colors[tau]))  # fmt: skip
             end = max(end, float(xi[ok][-1] * shift))
             t_lo, t_hi = min(t_lo, float(t_all[ok][0])), max(t_hi, float(t_all[ok][-1]))
     if end == 0.0:
-        _no_data(ax, f"no {name} data at T0 = {T0_used:g}")
+        no_data(ax, f"no {name} data at T0 = {T0_used:g}")
     else:
-        _log_axes(ax)
+        log_axes(ax)
         _guides(ax, t_lo, t_hi, end, (1 / 3, 1 / 2, 2 / 3) if name == "xi_l" else (1 / 3, 2 / 3))
         _shift_bar(ax, 0.06 if name == "xi_l" else 0.82)
         ax.legend(loc="upper left" if name == "xi_l" else "lower left", ncol=2)
@@ -402,8 +226,8 @@ def _lengths(ds: xr.Dataset, T0: float, name: str, number: int) -> Figure:
     if name == "xi_v" and 0.01 in [round(v, 12) for v in taus]:
         _xi_v_inset(ax, ds.sel(T0=T0_used, tau=0.01), colors[0.01])
     phase = "liquid" if name == "xi_l" else "vapour"
-    _title(fig, ds, f"Fig. {number}: characteristic length of the {phase}, "
-           f"{_T0_note(T0, T0_used)}")  # fmt: skip
+    figure_title(fig, ds, f"Fig. {number}: characteristic length of the {phase}, "
+           f"{T0_note(T0, T0_used)}")  # fmt: skip
     return fig
 
 
@@ -468,12 +292,12 @@ def _open_or_filled(color: Any, filled: bool) -> dict[str, Any]:
 
 def fig5(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
     """Fig. 5: early-stage ξ_l for the fast and slow couplings at every T0, with fits."""
-    ds = _mean_over_seeds(ds)
+    ds = mean_over_seeds(ds)
     fig = Figure(layout="constrained", figsize=(COLUMN, 3.0))
     ax = fig.add_subplot()
-    fast, slow = _fast_slow(ds)
+    fast, slow = fast_slow(ds)
     T0s = [float(v) for v in ds["T0"].values]
-    colors = _T0_colors(T0s)
+    colors = T0_colors(T0s)
     t = np.asarray(ds["t"].values, dtype=float)
     window = (t > 0) & (t <= 10.0)
     drawn = False
@@ -481,7 +305,7 @@ def fig5(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
         if tau is None:
             continue
         for T0v in T0s:
-            if not _exists(ds, T0v, tau):
+            if not has_run(ds, T0v, tau):
                 continue
             run = ds.sel(T0=T0v, tau=tau)
             xi = np.asarray(run["xi_l"].values, dtype=float)
@@ -497,30 +321,30 @@ def fig5(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
                 tf = np.linspace(best.t_start, best.t_end, 50)
                 ax.plot(tf, best(tf), color="red", lw=1.1, zorder=5)
     if not drawn:
-        _no_data(ax, "no ξ_l data for the fast or slow coupling")
+        no_data(ax, "no ξ_l data for the fast or slow coupling")
     else:
-        _log_axes(ax)
+        log_axes(ax)
         ax.plot([], [], color="red", lw=1.1, label="best fit (Table I)")
         ax.legend(loc="lower right")
     ax.set_xlabel(r"$t$")
     ax.set_ylabel(r"$\xi_l$")
-    _title(fig, ds, f"Fig. 5: early-stage $\\xi_l$, {_couplings_note(fast, slow)}")
+    figure_title(fig, ds, f"Fig. 5: early-stage $\\xi_l$, {_couplings_note(fast, slow)}")
     return fig
 
 
 def _tracks_all_T0(ax: Axes, ds: xr.Dataset, fast: float | None, slow: float | None) -> list:
     T0s = [float(v) for v in ds["T0"].values]
-    colors = _T0_colors(T0s)
+    colors = T0_colors(T0s)
     temps = []
     for tau, filled in ((slow, False), (fast, True)):  # paper's Fig. 6: slow open
         if tau is None:
             continue
         for T0v in T0s:
-            if not _exists(ds, T0v, tau):
+            if not has_run(ds, T0v, tau):
                 continue
             run = ds.sel(T0=T0v, tau=tau)
             for phase in ("l", "v"):
-                rho, T = _track(run, phase)
+                rho, T = phase_track(run, phase)
                 temps.append(T)
                 label = f"$T_0 = {T0v:g}$" if (phase == "l" and not filled) else None
                 ax.plot(rho, T, label=label, **_open_or_filled(colors[T0v], filled))
@@ -529,13 +353,13 @@ def _tracks_all_T0(ax: Axes, ds: xr.Dataset, fast: float | None, slow: float | N
 
 def fig6(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
     """Fig. 6: phase tracks of every T0 for the slow (open) and fast (filled) couplings."""
-    ds = _mean_over_seeds(ds)
+    ds = mean_over_seeds(ds)
     fig = Figure(layout="constrained", figsize=(COLUMN, 2.8))
     ax = fig.add_subplot()
-    fast, slow = _fast_slow(ds)
-    _coexistence(ax)
+    fast, slow = fast_slow(ds)
+    coexistence(ax)
     temps = _tracks_all_T0(ax, ds, fast, slow)
-    _phase_axes(ax, temps)
+    phase_axes(ax, temps)
     if temps:
         ax.legend(loc="upper right")
     notes = []
@@ -543,25 +367,25 @@ def fig6(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
         notes.append(f"slow {tau_label(slow)} (open)")
     if fast is not None:
         notes.append(f"fast {tau_label(fast)} (filled)")
-    _title(fig, ds, "Fig. 6: phase tracks for every $T_0$, " + ", ".join(notes))
+    figure_title(fig, ds, "Fig. 6: phase tracks for every $T_0$, " + ", ".join(notes))
     return fig
 
 
 def fig7(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
     """Fig. 7: liquid mass fraction μ_l(t) for every T0, slow (filled) and fast (open)."""
-    ds = _mean_over_seeds(ds)
+    ds = mean_over_seeds(ds)
     fig = Figure(layout="constrained", figsize=(COLUMN, 2.6))
     ax = fig.add_subplot()
-    fast, slow = _fast_slow(ds)
+    fast, slow = fast_slow(ds)
     T0s = [float(v) for v in ds["T0"].values]
-    colors = _T0_colors(T0s)
+    colors = T0_colors(T0s)
     t = np.asarray(ds["t"].values, dtype=float)
     drawn = False
     for tau, filled in ((slow, True), (fast, False)):
         if tau is None:
             continue
         for T0v in T0s:
-            if not _exists(ds, T0v, tau):
+            if not has_run(ds, T0v, tau):
                 continue
             mu = np.asarray(ds["mu_l"].sel(T0=T0v, tau=tau).values, dtype=float)
             ok = np.isfinite(mu) & (t > 0)
@@ -569,14 +393,14 @@ def fig7(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
             ax.plot(t[ok], mu[ok], label=label, **_open_or_filled(colors[T0v], filled))
             drawn = drawn or bool(ok.any())
     if drawn:
-        _log_axes(ax, y=False)
+        log_axes(ax, y=False)
         ax.set_ylim(0.0, 1.0)
         ax.legend(loc="upper left")
     else:
-        _no_data(ax, "no μ_l data for the fast or slow coupling")
+        no_data(ax, "no μ_l data for the fast or slow coupling")
     ax.set_xlabel(r"$t$")
     ax.set_ylabel(r"$\mu_l$")
-    _title(fig, ds, f"Fig. 7: liquid mass fraction, {_couplings_note(fast, slow)}")
+    figure_title(fig, ds, f"Fig. 7: liquid mass fraction, {_couplings_note(fast, slow)}")
     return fig
 
 
@@ -624,21 +448,21 @@ def _histogram_panel(ax: Axes, run: xr.Dataset, zoom: tuple[float, float]) -> No
 
 def fig8(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
     """Fig. 8: density histograms at several times, (a) slow and (b) fast coupling, at T0."""
-    ds = _mean_over_seeds(ds)
+    ds = mean_over_seeds(ds)
     fig = Figure(layout="constrained", figsize=(COLUMN, 4.6))
-    T0_used = _pick_T0(ds, T0)
-    fast, slow = _fast_slow(ds)
+    T0_used = pick_T0(ds, T0)
+    fast, slow = fast_slow(ds)
     for k, (tau, zoom) in enumerate(((slow, (0.9, 1.8)), (fast, (0.0, 0.4)))):
         ax = fig.add_subplot(2, 1, k + 1)
         letter = "(a)" if k == 0 else "(b)"
-        if tau is None or not _exists(ds, T0_used, tau) or "density_histogram" not in ds:
-            _no_data(ax, f"{letter} no run")
+        if tau is None or not has_run(ds, T0_used, tau) or "density_histogram" not in ds:
+            no_data(ax, f"{letter} no run")
             continue
         _histogram_panel(ax, ds.sel(T0=T0_used, tau=tau), zoom)
         ax.set_title(f"{letter} {tau_label(tau)}, inset: zoom to the "
                      f"{'liquid' if k == 0 else 'vapour'}", fontsize=7)  # fmt: skip
-    _title(fig, ds, f"Fig. 8: density histograms ({ds.sizes.get('rho_bin', 0)} bins), "
-           f"{_T0_note(T0, T0_used)}")  # fmt: skip
+    figure_title(fig, ds, f"Fig. 8: density histograms ({ds.sizes.get('rho_bin', 0)} bins), "
+           f"{T0_note(T0, T0_used)}")  # fmt: skip
     return fig
 
 
@@ -646,9 +470,9 @@ def fig9(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
     """Fig. 9: intermediate-stage intervals [t1, t2] on the liquid tracks (Table II)."""
     fig = Figure(layout="constrained", figsize=(COLUMN, 2.8))
     ax = fig.add_subplot()
-    _coexistence(ax)
+    coexistence(ax)
     T0s = [float(v) for v in ds["T0"].values]
-    colors = _T0_colors(T0s)
+    colors = T0_colors(T0s)
     styles = ["-", "--", ":", "-."]
     rho_seen: list[float] = []
     T_seen: list[float] = []
@@ -662,7 +486,7 @@ def fig9(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
             continue
         t1, t2 = found
         color = colors[point["T0"]]
-        style = styles[_style_rank(point["tau"], len(styles))]
+        style = styles[style_rank(point["tau"], len(styles))]
         ok = np.isfinite(rho) & np.isfinite(T)
         ax.plot(rho[ok], T[ok], style, color=color, lw=0.6, alpha=0.6)
         seg = ok & (t >= t1 - 1e-9) & (t <= t2 + 1e-9)
@@ -678,7 +502,7 @@ def fig9(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
         ax.text(0.5, 0.5, "no run of this study shows an intermediate stage\n"
                 "(no reflection points of $\\rho_l$)", ha="center", va="center",
                 transform=ax.transAxes, fontsize=7)  # fmt: skip
-        _phase_axes(ax, [])
+        phase_axes(ax, [])
     else:
         ax.set_xlabel(r"$\rho$")
         ax.set_ylabel(r"$T$")
@@ -687,17 +511,8 @@ def fig9(ds: xr.Dataset, runs: Any, T0: float) -> Figure:
         ax.set_xlim(r_lo - 0.1 * (r_hi - r_lo + 0.1), r_hi + 0.1 * (r_hi - r_lo + 0.1))
         ax.set_ylim(T_lo - 0.1 * (T_hi - T_lo + 0.1), T_hi + 0.1 * (T_hi - T_lo + 0.1))
         ax.legend(loc="best", fontsize=5)
-    _title(fig, ds, r"Fig. 9: intermediate stages $[t_1, t_2]$ (thick) on the liquid tracks")
+    figure_title(fig, ds, r"Fig. 9: intermediate stages $[t_1, t_2]$ (thick) on the liquid tracks")
     return fig
-
-
-def _style_rank(tau: float, n: int) -> int:
-    """Line style index: PT 0, tau = 10 -> 1, 1 -> 2, 0.1 and below -> 3 (capped at n - 1)."""
-    if math.isinf(tau):
-        return 0
-    if tau <= 0:
-        return n - 1
-    return min(1 + max(0, round(1 - math.log10(tau))), n - 1)
 
 
 FIGURES: dict[str, Callable[[xr.Dataset, Any, float], Figure]] = {

@@ -655,16 +655,42 @@ def test_dry_run_paper_check(tmp_path: Path) -> None:
         "paper_check": 1, "total": 2 * runs + 7,
     }  # fmt: skip
     variants = len(pc["variants"])
-    runs = variants * _paper_check_runs(pc["model_study"])
+    study = pc["model_study"]
+    # Every variant with its own seeds (the seed spread on some), every scene's couplings.
+    runs = sum(
+        len(study.get("seeds_by_variant", {}).get(v, study["seeds"]))
+        * sum(len(s["couplings"]) for s in study["scenes"])
+        for v in pc["variants"]
+    )
+    assert runs > variants * _paper_check_runs(study)  # the spread's extra seeds
     counts = _job_counts(tmp_path, CONFIGS / "config.yaml", "model_study")
     assert counts["paper_check_run"] == runs and counts["paper_check_reduce"] == variants
-    assert counts["model_study"] == 1 and counts["glass"] == 1
+    # The check and the study share the runs they have in common (the same variant, seed,
+    # scene and t_max): both targets together make fewer runs than the two apart.
+    both = _job_counts(tmp_path, CONFIGS / "config.yaml", "paper_check", "model_study")
+    shared = sum(
+        1
+        for s in pc["check"]["scenes"]
+        for c in s["couplings"]
+        for m in study["scenes"]
+        if pc["check"]["variant"] in pc["variants"]
+        and m["T0"] == s["T0"] and m["t_max"] == s["t_max"] and c in m["couplings"]
+    ) * len(set(pc["check"]["seeds"]) & set(
+        study.get("seeds_by_variant", {}).get(pc["check"]["variant"], study["seeds"])
+    ))  # fmt: skip
+    assert both["paper_check_run"] == runs + _paper_check_runs(pc["check"]) - shared
+    seeds = {
+        seed
+        for v in pc["variants"]
+        for seed in study.get("seeds_by_variant", {}).get(v, study["seeds"])
+    }
+    assert counts["model_study"] == 1 and counts["glass"] == len(seeds)  # one glass per seed
     in_all = _job_counts(tmp_path, CONFIGS / "config.yaml", "all")
     assert not {"paper_check", "model_study", "paper_check_run"} & set(in_all)
     # The generated run configurations: the paper's resolution, the scene's t_max and
     # the variant's settings on top of the common ones.
-    base = f"results/paper_check/check/variant~{pc['check']['variant']}/seed~1"
-    target = f"{base}/T0~0.8/thermostat~none/tau~inf/config.yaml"
+    base = f"results/paper_check/runs/variant~{pc['check']['variant']}/seed~1"
+    target = f"{base}/T0~0.8/thermostat~none/tau~inf/t_max~4/config.yaml"
     proc = _snakemake(tmp_path, CONFIGS / "config.yaml", "--cores", "1", target)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     cfg = load_config(tmp_path / target)

@@ -16,7 +16,7 @@
 rule work_precision:
     input:
         code=package_code(
-            *VALIDATION_WORK_PRECISION, "glass", "io", "analysis", "engine", "config", "figures"
+            *VALIDATION_WORK_PRECISION, "glass", "io", "analysis", "engine", "config", "figures", "figure_style"
         ),
     output:
         csv=f"{ACCURACY_DIR}/work_precision.csv",
@@ -48,7 +48,7 @@ rule work_precision:
 
 rule stability_map:
     input:
-        code=package_code(*VALIDATION_STABILITY, "glass", "io", "analysis", "figures"),
+        code=package_code(*VALIDATION_STABILITY, "glass", "io", "analysis", "figures", "figure_style"),
     output:
         csv=f"{STABILITY_DIR}/stability.csv",
         pdf=f"{STABILITY_DIR}/stability_map.pdf",

@@ -10,7 +10,7 @@ for figure in FIGURES:
         input:
             study=STUDY,
             runs=FIG1_RUNS if figure == "fig1" else [],
-            code=package_code("figures", "tables", "fits", "theory", "analysis", "study"),
+            code=package_code("figures", "figure_style", "tables", "fits", "theory", "analysis", "study"),
         output:
             pdf=f"results/figures/{figure}.pdf",
             png=report(

@@ -80,7 +80,7 @@ rule paper_check_table:
 rule paper_check_figure:
     input:
         study=f"{PC_DIR}/check/variant~{PC_CHECK}/study.nc",
-        code=package_code("figures", "tables", "fits", "theory", "analysis", "study"),
+        code=package_code("figures", "figure_style", "tables", "fits", "theory", "analysis", "study"),
     output:
         pdf=f"{PC_DIR}/check/figures/{{figure}}.pdf",
         png=f"{PC_DIR}/check/figures/{{figure}}.png",

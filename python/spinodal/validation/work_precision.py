@@ -387,7 +387,8 @@ def plot_work_precision(
     import matplotlib as mpl
     from matplotlib.figure import Figure
 
-    from spinodal.figures import PAGE, PAPER_STYLE, save_figure
+    from spinodal.figure_style import PAGE, PAPER_STYLE
+    from spinodal.figures import save_figure
 
     out_pdf = Path(out_pdf)
     problems = list(dict.fromkeys(df["problem"]))
