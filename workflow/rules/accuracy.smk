@@ -16,7 +16,15 @@
 rule work_precision:
     input:
         code=package_code(
-            *VALIDATION_WORK_PRECISION, "glass", "io", "analysis", "engine", "config", "config_text", "figures", "figure_style"
+            *VALIDATION_WORK_PRECISION,
+            "glass",
+            "io",
+            "analysis",
+            "engine",
+            "config",
+            "config_text",
+            "figures",
+            "figure_style",
         ),
     output:
         csv=f"{ACCURACY_DIR}/work_precision.csv",
