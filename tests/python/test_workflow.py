@@ -746,3 +746,4 @@ def test_tiny_paper_check_end_to_end(tmp_path: Path) -> None:
     study = (tmp_path / "docs/paper_check/model_study.md").read_text()
     assert "| adiabatic | sph.viscosity_sound_speed = adiabatic" in study
     assert "| default | the engine's defaults |" in study and "**paper**" in study
+    assert study.startswith("Per variant") and "| adiabatic | sph.viscosity_sound_speed" in study

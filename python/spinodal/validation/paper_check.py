@@ -166,6 +166,49 @@ def _settings_text(settings: dict[str, Any]) -> str:
     return ", ".join(items) or "the engine's defaults"
 
 
+def _seed_stat(values: pd.Series, fmt: str = "{:.2f}") -> str:
+    """Mean over the seeds, with the spread (half the range) when there are several."""
+    v = values.to_numpy(dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return "–"
+    text = fmt.format(v.mean())
+    if values.size > 1:
+        text += f" ± {fmt.format(0.5 * (v.max() - v.min()))}" if v.size == values.size else ""
+        text += f" ({v.size} seeds)" if v.size == values.size else f" ({v.size} of {values.size})"
+    return text
+
+
+def _is(df: pd.DataFrame, coupling: str) -> pd.Series:
+    return (
+        df["coupling"]
+        .fillna("")
+        .astype(str)
+        .str.upper()
+        .isin({"ST": {"ST", "SCALING"}, "PT": {"PT", "NONE"}}[coupling])
+    )
+
+
+def model_study_summary(tables: dict[str, pd.DataFrame], variants: dict[str, Any]) -> str:
+    """One row per variant: the onset and Table I's β of its ST runs, Table II's t1 and t2
+    of its PT runs, each the mean over the glass seeds ± half their range."""
+    lines = [
+        "| variant | settings | first liquid (ST) | μ_l = 0.1 at (ST) | β (ST, exp, 0.35-0.70) "
+        "| t1 (PT) | t2 (PT) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, df in tables.items():
+        st, pt = df[_is(df, "ST")], df[_is(df, "PT")]
+        lines.append(
+            f"| {name} | {_settings_text(variants.get(name, {}))} | "
+            f"{_seed_stat(st['first_liquid'])} | {_seed_stat(st['t_mu_l_0.1'], '{:.3f}')} | "
+            f"{_seed_stat(st['beta'], '{:.3f}')} | {_seed_stat(pt['t1'])} | "
+            f"{_seed_stat(pt['t2'])} |"
+        )
+    lines.append("| **paper** | | ≤ 0.35 | | 2.23 ± 0.04 (τ = 10⁻⁴) | 0.65 | 2.75 |")
+    return "\n".join(lines) + "\n"
+
+
 def model_study_markdown(tables: dict[str, pd.DataFrame], variants: dict[str, Any]) -> str:
     """One row per variant, scene and seed of the controlled study, the paper's beside."""
     lines = [
@@ -226,8 +269,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.variants_config is not None:
             text = args.variants_config.read_text(encoding="utf-8")
             variants = yaml.safe_load(text).get("variants", {})
+        text = (
+            "Per variant (the mean over the glass seeds ± half their range):\n\n"
+            + model_study_summary(tables, variants)
+            + "\nEvery run:\n\n"
+            + model_study_markdown(tables, variants)
+        )
         with atomic_output(args.out) as tmp:
-            Path(tmp).write_text(model_study_markdown(tables, variants), encoding="utf-8")
+            Path(tmp).write_text(text, encoding="utf-8")
         return 0
     if args.study is None:
         parser.error("--study or --combine is required")
