@@ -183,8 +183,10 @@ void Simulation::compute_state_distributed(double dt) {
     ++halo.stats().redone;
     m.margin = 1.1 * growth;
   }
-  // Next step's margin: what this step needed, with room, but never below the minimum.
-  m.margin = std::max(kMinMargin, std::min(m.margin, 1.2 * growth));
+  // Next step's margin: twice the growth this step needed, never below the minimum. (It
+  // was 1.2 x growth: after one redone exchange the margin then never fell below 1.2,
+  // which at N = 1e5, N_ngb = 250 in a demixed state meant 0.51 ghosts per particle.)
+  m.margin = std::max(kMinMargin, std::min(m.margin, 1.0 + 2.0 * (growth - 1.0)));
   if (s.too_wide >= 0)
     throw NumericalFailure(p_.id[s.too_wide], "h", p_.h[s.too_wide], time_,
                            "the smoothing length for n_ngb neighbours exceeds the box (the "
