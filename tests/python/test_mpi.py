@@ -137,6 +137,35 @@ def test_mpi_run_writes_the_serial_run_file(
     assert diffs[worst] < 1e-10, diffs
 
 
+def test_mpi_quench_to_t1_agrees_within_the_glass_seed_spread(
+    glass_file: Path, tmp_path: Path
+) -> None:
+    """The diagnostics of a quench to t = 1 on 2 ranks against the serial run: far closer
+    than a second glass seed moves them (the round-off of the decomposition grows over
+    the 500 steps, but stays below the physical spread)."""
+    other = tmp_path / "glass_seed12.nc"
+    write_initial_conditions(other, make_glass(N, seed=12, n_ngb=NGB, threads=1, sph_rounds=20).ic)
+    cfg = _config(
+        tmp_path,
+        thermostat={"kind": "scaling", "T0": 0.6},
+        quench={"T0": 0.6},
+        time={"dt_max": 2e-3, "t_max": 1.0},
+        output={"interval": 0.05, "snapshots": []},
+    )
+    serial, seed12, dist = tmp_path / "serial.nc", tmp_path / "seed12.nc", tmp_path / "mpi2.nc"
+    _run(1, cfg, glass_file, serial)
+    _run(1, cfg, other, seed12)
+    _run(2, cfg, glass_file, dist)
+    a, b, c = (xr.open_dataset(f) for f in (serial, dist, seed12))
+    assert float(a.mu_l.max()) > 0.5  # the quench demixes: the diagnostics mean something
+    # (T_mean is held at T0 by the scaling thermostat in both.)
+    for name in ("mu_l", "xi_l", "xi_v", "rho_l", "rho_v", "E_int", "E_kin"):
+        x, y, z = (np.nan_to_num(d[name].values) for d in (a, b, c))
+        decomposition, seeds = float(np.max(np.abs(y - x))), float(np.max(np.abs(z - x)))
+        print(f"{name}: 2 ranks vs serial {decomposition:.3g}, seed 12 vs seed 11 {seeds:.3g}")
+        assert decomposition < 0.01 * seeds, name
+
+
 def _wait_for_lock_release(out: Path, timeout_s: float = 60.0) -> None:
     deadline = time.time() + timeout_s
     with open(lock_path(out), "a") as f:
