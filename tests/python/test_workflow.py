@@ -442,6 +442,20 @@ def test_slurm_profile(tmp_path: Path) -> None:
     assert proc.stdout.count("runtime=2880") == 40
 
 
+def test_slurm_profile_submits_mpi_jobs() -> None:
+    """The sbatch line of one paper run (scripts/show_sbatch.sh: an sbatch that refuses
+    shows what the executor plugin submits): 4 tasks of 16 threads, srun inside."""
+    proc = subprocess.run(
+        [str(REPO / "scripts" / "show_sbatch.sh")], capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    sbatch, shell = proc.stdout.strip().splitlines()
+    assert sbatch.startswith("sbatch ") and "--ntasks=4 --cpus-per-task=16" in sbatch
+    assert "-t 2880" in sbatch and "--mem 8000" in sbatch
+    assert shell.startswith("Shell command: srun --mpi=pmix -n 4 python -m spinodal.cli run")
+    assert "--threads 16" in shell
+
+
 def test_config_is_validated(tmp_path: Path) -> None:
     config = yaml.safe_load((CONFIGS / "test.yaml").read_text())
     config["resolution"]["n_ngb"] = "many"
