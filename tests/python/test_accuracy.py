@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from spinodal.validation import stability as S
+from spinodal.validation import stability_cells
 from spinodal.validation import study_observables as O
 from spinodal.validation import work_precision as A
 
@@ -212,6 +213,7 @@ def test_dominant_limit_ignores_stage_counts_and_modes() -> None:
         "conduction_stages": 3,
         "conduction_rkl2": True,
     }
-    assert S._dominant_limit(limits, 5e-3) == "conduction"
-    assert S._dominant_limit({**limits, "conduction": 1.0}, 5e-3) == "courant"
-    assert S._dominant_limit({**limits, "conduction": 1.0, "courant": 1.0}, 5e-3) == "dt_max"
+    dominant = stability_cells._dominant_limit
+    assert dominant(limits, 5e-3) == "conduction"
+    assert dominant({**limits, "conduction": 1.0}, 5e-3) == "courant"
+    assert dominant({**limits, "conduction": 1.0, "courant": 1.0}, 5e-3) == "dt_max"

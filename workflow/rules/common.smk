@@ -60,7 +60,8 @@ VALIDATION_WORK_PRECISION = [
     for m in ("work_precision", "analytic_cases", "study_observables", "sweep_tools", "riemann")
 ]
 VALIDATION_STABILITY = [
-    f"validation/{m}" for m in ("stability", "stability_plot", "study_observables", "sweep_tools")
+    f"validation/{m}"
+    for m in ("stability", "stability_cells", "stability_plot", "study_observables", "sweep_tools")
 ]
 
 
