@@ -22,6 +22,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -104,4 +105,9 @@ def launch(ranks: int, threads: int, argv: list[str]) -> int:
     if hasattr(os, "geteuid") and os.geteuid() == 0:  # containers: Open MPI refuses root
         env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     cmd += [sys.executable, "-m", "spinodal.cli", "bench", *argv]
-    return subprocess.run(cmd, env=env).returncode
+    # mpirun's session directory ($TMPDIR/ompi.<pid>) in a fresh directory: one left in
+    # /tmp by a killed mpirun makes a later mpirun with the same pid fail to start
+    # ("The PMIx server's listener thread failed to start"; docs/mpi.md).
+    with tempfile.TemporaryDirectory(prefix="spinodal-mpi-") as session:
+        env["TMPDIR"] = session
+        return subprocess.run(cmd, env=env).returncode

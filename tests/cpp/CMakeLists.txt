@@ -7,8 +7,13 @@ foreach(name test_kernel test_eos test_brute_force test_cell_grid)
 endforeach()
 
 # One run across MPI ranks against the serial run, on 1, 2 and 3 ranks (oversubscribed:
-# CI machines may have fewer cores). Open MPI refuses root unless told.
+# CI machines may have fewer cores). Open MPI refuses root unless told. mpirun's session
+# directory ($TMPDIR/ompi.<pid>) goes to the build tree: a killed mpirun elsewhere leaves
+# its directory in /tmp, and a later mpirun given the same pid fails to start its PMIx
+# listener.
 if(SPINODAL_MPI)
+  set(mpi_session_dir ${CMAKE_CURRENT_BINARY_DIR}/mpi_session)
+  file(MAKE_DIRECTORY ${mpi_session_dir})
   add_executable(test_mpi_step test_mpi_step.cpp)
   target_link_libraries(test_mpi_step PRIVATE spinodal_engine)
   target_compile_options(test_mpi_step PRIVATE -Wall -Wextra -Wpedantic)
@@ -17,6 +22,7 @@ if(SPINODAL_MPI)
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
                      ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_mpi_step> ${MPIEXEC_POSTFLAGS})
     set_tests_properties(test_mpi_step_${ranks} PROPERTIES
-      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
+      ENVIRONMENT
+      "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;TMPDIR=${mpi_session_dir}")
   endforeach()
 endif()

@@ -74,16 +74,27 @@ def _command(ranks: int, cfg: Path, ic: Path, out: Path) -> list[str]:
     return [MPIRUN, "-n", str(ranks), "--oversubscribe", *run]
 
 
-def _env() -> dict[str, str]:
+def _env(tmp: Path) -> dict[str, str]:
     env = dict(os.environ)
     # Open MPI refuses root (containers, CI) unless told; one thread per rank.
     env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+    # mpirun's session directory, $TMPDIR/ompi.<pid>, in the test's own directory. A killed
+    # mpirun leaves its directory behind; a later mpirun given the same pid then fails with
+    # "The PMIx server's listener thread failed to start" (reproduced by copying a stale
+    # directory to the next pids; it failed CI once, with 93 stale ones in /tmp).
+    session = tmp / "mpi_session"
+    session.mkdir(exist_ok=True)
+    env["TMPDIR"] = str(session)
     return env
 
 
 def _run(ranks: int, cfg: Path, ic: Path, out: Path) -> str:
     proc = subprocess.run(
-        _command(ranks, cfg, ic, out), capture_output=True, text=True, env=_env(), timeout=300
+        _command(ranks, cfg, ic, out),
+        capture_output=True,
+        text=True,
+        env=_env(out.parent),
+        timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
     return proc.stderr
@@ -203,7 +214,7 @@ def test_killed_mpi_run_resumes_on_other_rank_counts(glass_file: Path, tmp_path:
             _command(first, cfg, glass_file, out),
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
-            env=_env(),
+            env=_env(tmp_path),
             start_new_session=True,  # its own process group: kill mpirun and every rank
         )
         deadline = time.time() + 120
@@ -232,7 +243,7 @@ def test_killed_mpi_run_resumes_on_other_rank_counts(glass_file: Path, tmp_path:
 def test_bench_across_ranks_reports_communication_halo_and_imbalance(tmp_path: Path) -> None:
     cmd = [sys.executable, "-m", "spinodal.cli", "bench", "--n", "1000", "--ngb", "40"]
     cmd += ["--lattice", "--steps", "3", "--ranks", "2"]
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=_env(), timeout=300)
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=_env(tmp_path), timeout=300)
     assert proc.returncode == 0, proc.stderr
     lines = [line for line in proc.stdout.splitlines() if line.startswith("{")]
     assert len(lines) == 1, proc.stdout  # rank 0 alone prints the record
@@ -259,7 +270,7 @@ def test_tiny_workflow_runs_a_simulation_across_ranks(tmp_path: Path) -> None:
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(repo / "workflow" / "Snakefile")]
     cmd += ["--directory", str(tmp_path), "--configfile", str(path), "--cores", "2", run]
     proc = subprocess.run(
-        cmd, cwd=tmp_path, capture_output=True, text=True, env=_env(), timeout=600
+        cmd, cwd=tmp_path, capture_output=True, text=True, env=_env(tmp_path), timeout=600
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     ds = xr.open_dataset(tmp_path / run)
