@@ -34,7 +34,7 @@ check:
 # is measured on the paper check's variant, with three seeds.
 model_study:
   seeds: [1]
-  seeds_by_variant: {paper: [1, 2, 3]}
+  seeds_by_variant: {paper: [1, 2, 3], paper_h_one_neighbour: [1, 2]}
   scenes:
     - {T0: 0.8, couplings: [ST], t_max: 1.5}
     - {T0: 0.8, couplings: [PT], t_max: 4.0}
