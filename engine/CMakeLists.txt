@@ -24,7 +24,11 @@ if(SPINODAL_MPI)
   target_compile_definitions(spinodal_engine PUBLIC SPINODAL_MPI)
 endif()
 
-set(SPINODAL_OPT_FLAGS -O3 -fno-math-errno)
+# -fno-math-errno and -fno-trapping-math let GCC vectorise the branch-free pair loops: a
+# sqrt that sets errno, or a division or comparison that could raise an FP exception under
+# a select, is otherwise kept scalar on AVX2 (AVX-512 masks hide it). No code here reads
+# errno or FP exception flags; NaN and Inf still propagate and are still caught.
+set(SPINODAL_OPT_FLAGS -O3 -fno-math-errno -fno-trapping-math)
 if(SPINODAL_NATIVE)
   list(APPEND SPINODAL_OPT_FLAGS -march=native)
   # GCC keeps to 256-bit vectors on AVX-512 machines unless told otherwise; the pair

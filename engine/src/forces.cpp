@@ -134,8 +134,11 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
         const double in_range = r2 < std::max(hi2, bh[k] * bh[k]) ? 1.0 : 0.0;
         const double w = approach_speed(v_dot_r, inv_r);
         const double v_sig = c_i + bc[k] - 3.0 * w;
-        vsig_max = std::max(vsig_max, in_range * v_sig);
-        jvsig[k] = std::max(jvsig[k], in_range * v_sig);
+        // Maxima of values, not std::max, which returns a reference: GCC vectorises a
+        // load through a pointer chosen by a comparison only with AVX-512's masks.
+        const double vsig_pair = in_range * v_sig, vsig_j = jvsig[k];
+        vsig_max = vsig_max > vsig_pair ? vsig_max : vsig_pair;
+        jvsig[k] = vsig_j > vsig_pair ? vsig_j : vsig_pair;
         if constexpr (kViscosity) {
           // The viscosity's own sound speed (Params::viscosity_sound_speed) and the
           // Balsara factors (1 when the switch is off); v_sig above, for the Courant
