@@ -35,12 +35,20 @@ threads:
   glass: 2
   run: 1                 # 2 runs side by side on 2 cores
 
-# Extra run settings for every run (docs/config.md). The default study keeps the
-# viscosity of the accuracy study that chose its resolution (docs/accuracy): Gadget-2's
-# (the engine's default since issue 9, docs/paper_check) took twice the steps once the
-# liquid formed in a short test (README), and the default study was not re-timed with it.
-run:
-  sph: {viscosity_sound_speed: repulsive, balsara: false}
-overrides: []            # per-scene run settings, e.g.
-#  - match: {T0: 1.0}                 # any of T0, thermostat, tau, seed
-#    run: {time: {t_max: 20.0}}
+# Extra run settings for every run (docs/config.md). None: the study runs the engine's
+# defaults, the model choices of the paper check (issue 9, docs/paper_check): Gadget-2's
+# viscosity (sqrt(gamma P/rho) and the Balsara switch). The glass's own scatter is kept:
+# at N_ngb = 64 it is sigma_rho = 1.3e-3, above the paper's 3.5e-4 at N_ngb = 250.
+run: {}
+# The slow couplings at T0 = 0.9 and 1.0 reach Table II's reflection points late (the
+# paper: PT at T0 = 1.0 has t1 = 6.2, t2 = 9.7; tau = 10 has 6.25 and 7.15; at T0 = 0.9,
+# 1.55 and 4.25): those runs go on to t = 12 and 8.
+overrides:
+  - match: {T0: 1.0, thermostat: none}
+    run: {time: {t_max: 12.0}}
+  - match: {T0: 1.0, thermostat: timescale, tau: 10.0}
+    run: {time: {t_max: 12.0}}
+  - match: {T0: 0.9, thermostat: none}
+    run: {time: {t_max: 8.0}}
+  - match: {T0: 0.9, thermostat: timescale, tau: 10.0}
+    run: {time: {t_max: 8.0}}
