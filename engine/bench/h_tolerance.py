@@ -3,8 +3,9 @@
 particle-step, 8 steps after 2 warm-up steps, 1 thread.
 
     python engine/bench/h_tolerance.py 1e-4 1e-3 3e-3
+    python engine/bench/h_tolerance.py --n 8192 --ngb 64 1e-4 1.6e-2
 
-Needs the state of ``spinodal bench --n 32768 --ngb 250 --state demixed``.
+Needs the state of ``spinodal bench --n N --ngb NGB --state demixed`` (default 32768, 250).
 """
 
 import json
@@ -14,14 +15,14 @@ import time
 from spinodal import _engine
 from spinodal.io import read_initial_conditions
 
-STATE = "results/bench/states/demixed_N32768_ngb250_seed1_glass.nc"
+STATE = "results/bench/states/demixed_N{n}_ngb{ngb}_seed1_glass.nc"
 
 
-def main(tolerances: list[float]) -> None:
-    ic = read_initial_conditions(STATE)
+def main(tolerances: list[float], n: int = 32768, ngb: int = 250) -> None:
+    ic = read_initial_conditions(STATE.format(n=n, ngb=ngb))
     for tol in tolerances:
         p = _engine.Params()
-        p.n_ngb, p.threads, p.T0, p.dt_max, p.h_tolerance = 250, 1, 0.8, 5e-3, tol
+        p.n_ngb, p.threads, p.T0, p.dt_max, p.h_tolerance = ngb, 1, 0.8, 5e-3, tol
         p.thermostat = _engine.ThermostatKind.scaling
         sim = _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, p)
         sim.advance(2)
@@ -40,4 +41,9 @@ def main(tolerances: list[float]) -> None:
 
 
 if __name__ == "__main__":
-    main([float(x) for x in sys.argv[1:]])
+    args = sys.argv[1:]
+    sizes = {"--n": 32768, "--ngb": 250}
+    while args and args[0] in sizes:
+        sizes[args[0]] = int(args[1])
+        args = args[2:]
+    main([float(x) for x in args], n=sizes["--n"], ngb=sizes["--ngb"])

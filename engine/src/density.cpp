@@ -13,13 +13,38 @@
 #include "spinodal/kernel.hpp"
 #include "spinodal/thread_sums.hpp"
 
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if (defined(__AVX512F__) && defined(__AVX512VL__)) || defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
 namespace spinodal {
 
 namespace {
+
+#if !(defined(__AVX512F__) && defined(__AVX512VL__)) && defined(__AVX2__)
+// AVX2 has no compress store. For each 4-bit mask of kept lanes, the permutation that
+// packs those lanes to the front: as 32-bit halves of 4 doubles (for vpermps over 8
+// floats) and as 4 32-bit lanes (for the indices).
+struct LeftPack {
+  alignas(32) std::int32_t doubles[16][8];
+  alignas(16) std::int32_t ints[16][4];
+};
+constexpr LeftPack make_left_pack() {
+  LeftPack t{};
+  for (int mask = 0; mask < 16; ++mask) {
+    int kept = 0;
+    for (int lane = 0; lane < 4; ++lane) {
+      if (!(mask & (1 << lane))) continue;
+      t.doubles[mask][2 * kept] = 2 * lane;
+      t.doubles[mask][2 * kept + 1] = 2 * lane + 1;
+      t.ints[mask][kept] = lane;
+      ++kept;
+    }
+  }
+  return t;
+}
+constexpr LeftPack kLeftPack = make_left_pack();
+#endif
 
 // The Newton solve's first candidates: those within this factor of the larger of the
 // predicted h and the first Newton estimate (h grows by more in one step only rarely).
@@ -87,7 +112,8 @@ void distances_from_buffer(const Particles& p, std::size_t i, const DensityBuffe
 
 // The buffered particles within `radius` of particle i, with their places in the buffer:
 // the few hundred a Newton solve near the predicted h needs, out of the thousands of the
-// cell's buffer. Distances and selection in one branch-free pass (AVX-512 compress).
+// cell's buffer. Distances and selection in one branch-free pass (AVX-512 compress, or
+// AVX2 with a table of left-packing permutations).
 void near_candidates(const Particles& p, std::size_t i, const DensityBuffer& buf, double radius,
                      Candidates& near) {
   const std::size_t n = buf.x.size();
@@ -119,6 +145,32 @@ void near_candidates(const Particles& p, std::size_t i, const DensityBuffer& buf
     _mm256_mask_compressstoreu_epi32(out_index + kept, keep, lane);
     lane = _mm256_add_epi32(lane, eight);
     kept += static_cast<std::size_t>(__builtin_popcount(keep));
+  }
+#elif defined(__AVX2__)
+  // Four lanes at a time; the kept ones are packed left by a table permutation and all
+  // four stored (kept <= k, so the store stays inside the arrays; what lies past `kept`
+  // is overwritten or ignored).
+  const __m256d vx = _mm256_set1_pd(xi), vy = _mm256_set1_pd(yi), vz = _mm256_set1_pd(zi);
+  const __m256d vR2 = _mm256_set1_pd(R2);
+  __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
+  const __m128i four = _mm_set1_epi32(4);
+  for (; k + 4 <= n; k += 4) {
+    const __m256d dx = _mm256_sub_pd(vx, _mm256_loadu_pd(bx + k));
+    const __m256d dy = _mm256_sub_pd(vy, _mm256_loadu_pd(by + k));
+    const __m256d dz = _mm256_sub_pd(vz, _mm256_loadu_pd(bz + k));
+    const __m256d r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
+    const int keep = _mm256_movemask_pd(_mm256_cmp_pd(r2, vR2, _CMP_LT_OQ));
+    const __m256i perm =
+        _mm256_load_si256(reinterpret_cast<const __m256i*>(kLeftPack.doubles[keep]));
+    const __m128i perm_int = _mm_load_si128(reinterpret_cast<const __m128i*>(kLeftPack.ints[keep]));
+    _mm256_storeu_pd(out_r2 + kept,
+                     _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(r2), perm)));
+    _mm256_storeu_pd(out_m + kept, _mm256_castps_pd(_mm256_permutevar8x32_ps(
+                                       _mm256_castpd_ps(_mm256_loadu_pd(bm + k)), perm)));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out_index + kept),
+                     _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(lane), perm_int)));
+    lane = _mm_add_epi32(lane, four);
+    kept += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(keep)));
   }
 #endif
   for (; k < n; ++k) {  // branch-free: every entry is written, only the near ones kept

@@ -188,8 +188,16 @@ MPI = {"ranks": 1, "launcher": "mpirun", **config.get("mpi", {})}
 RUN_MPI_RESOURCES = {"tasks": MPI["ranks"], "mpi": MPI["launcher"]} if MPI["ranks"] > 1 else {}
 
 # The command prefix that starts a simulation on its ranks (none for one rank, so that a
-# serial study's commands, and so its finished runs, stay as they were).
-RUN_LAUNCH = "{resources.mpi} -n {resources.tasks} " if MPI["ranks"] > 1 else ""
+# serial study's commands, and so its finished runs, stay as they were). A local mpirun
+# gets a session directory of its own beside the run, emptied first: a killed mpirun's
+# leftover `ompi.<pid>` then cannot stop another job from starting (docs/mpi.md, "When
+# mpirun does not start"). srun under SLURM needs none.
+MPI_SESSION = '"$(dirname {output})/mpi_session"'
+RUN_LAUNCH = ""
+if MPI["ranks"] > 1:
+    if Path(MPI["launcher"].split()[0]).name == "mpirun":
+        RUN_LAUNCH = f"rm -rf {MPI_SESSION} && mkdir {MPI_SESSION} && TMPDIR={MPI_SESSION} "
+    RUN_LAUNCH += "{resources.mpi} -n {resources.tasks} "
 
 
 def run_config_yaml(wildcards):
