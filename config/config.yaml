@@ -35,11 +35,15 @@ threads:
   glass: 2
   run: 1                 # 2 runs side by side on 2 cores
 
-# Extra run settings for every run (docs/config.md). None: the study runs the engine's
-# defaults, the model choices of the paper check (issue 9, docs/paper_check): Gadget-2's
+# Extra run settings for every run (docs/config.md). The study runs the engine's model
+# defaults, the choices of the paper check (issue 9, docs/paper_check): Gadget-2's
 # viscosity (sqrt(gamma P/rho) and the Balsara switch). The glass's own scatter is kept:
 # at N_ngb = 64 it is sigma_rho = 1.3e-3, above the paper's 3.5e-4 at N_ngb = 250.
-run: {}
+# The h solve stops within 4e-3 of N_ngb masses (the engine's default is 1e-4): at this
+# resolution mu_l(t) moved by at most 0.001, far inside the seed spread, and demixed
+# steps cost 1.2-1.3 x less (docs/paper_check, "The default study's resolution").
+run:
+  sph: {h_tolerance: 4.0e-3}
 # The slow couplings at T0 = 0.9 and 1.0 reach Table II's reflection points late (the
 # paper: PT at T0 = 1.0 has t1 = 6.2, t2 = 9.7; tau = 10 has 6.25 and 7.15; at T0 = 0.9,
 # 1.55 and 4.25): those runs go on to t = 12 and 8.
