@@ -40,8 +40,8 @@ threads:
 # viscosity (sqrt(gamma P/rho) and the Balsara switch). The glass's own scatter is kept:
 # at N_ngb = 64 it is sigma_rho = 1.3e-3, above the paper's 3.5e-4 at N_ngb = 250.
 # The h solve stops within 4e-3 of N_ngb masses (the engine's default is 1e-4): at this
-# resolution mu_l(t) moved by at most 0.001, far inside the seed spread, and demixed
-# steps cost 1.2-1.3 x less (docs/paper_check, "The default study's resolution").
+# resolution mu_l(t) moved by at most 0.003, against a seed spread of 0.011-0.024, and
+# demixed steps cost 1.2-1.3 x less (docs/paper_check, "The default study's resolution").
 run:
   sph: {h_tolerance: 4.0e-3}
 # The slow couplings at T0 = 0.9 and 1.0 reach Table II's reflection points late (the
