@@ -277,6 +277,7 @@ def test_tiny_workflow_runs_a_simulation_across_ranks(tmp_path: Path) -> None:
     assert int(ds.attrs["ranks"]) == 2 and int(ds.attrs["n_particles"]) == 500
     log = tmp_path / run.replace("results/runs", "results/logs/runs").replace(".nc", ".log")
     assert "2 MPI ranks" in log.read_text()
-    # The local mpirun ran in a session directory of its own, which it left empty.
-    session = (tmp_path / run).parent / "mpi_session"
-    assert session.is_dir() and not any(session.glob("ompi.*"))
+    # The local mpirun's session directory of its own (beside the run, where Open MPI
+    # leaves its ompi.<pid> even after a clean exit) is removed after the run.
+    assert not ((tmp_path / run).parent / "mpi_session").exists()
+    assert not any(Path(_env(tmp_path)["TMPDIR"]).glob("ompi.*"))

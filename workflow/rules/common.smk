@@ -189,14 +189,16 @@ RUN_MPI_RESOURCES = {"tasks": MPI["ranks"], "mpi": MPI["launcher"]} if MPI["rank
 
 # The command prefix that starts a simulation on its ranks (none for one rank, so that a
 # serial study's commands, and so its finished runs, stay as they were). A local mpirun
-# gets a session directory of its own beside the run, emptied first: a killed mpirun's
-# leftover `ompi.<pid>` then cannot stop another job from starting (docs/mpi.md, "When
-# mpirun does not start"). srun under SLURM needs none.
+# gets a session directory of its own beside the run: Open MPI leaves its `ompi.<pid>`
+# there even after a clean exit, and a leftover one stops a later mpirun given the same
+# pid (docs/mpi.md, "When mpirun does not start"). It is emptied before the run and
+# removed after a successful one (RUN_LAUNCH_END); srun under SLURM needs none.
 MPI_SESSION = '"$(dirname {output})/mpi_session"'
-RUN_LAUNCH = ""
+RUN_LAUNCH = RUN_LAUNCH_END = ""
 if MPI["ranks"] > 1:
     if Path(MPI["launcher"].split()[0]).name == "mpirun":
         RUN_LAUNCH = f"rm -rf {MPI_SESSION} && mkdir {MPI_SESSION} && TMPDIR={MPI_SESSION} "
+        RUN_LAUNCH_END = f" && rm -rf {MPI_SESSION}"
     RUN_LAUNCH += "{resources.mpi} -n {resources.tasks} "
 
 

@@ -42,4 +42,4 @@ rule run:
         "../envs/spinodal.yaml"
     shell:
         RUN_LAUNCH + "python -m spinodal.cli run {input.config} --ic {input.glass} --out {output}"
-        " --threads {threads} > {log} 2>&1"
+        " --threads {threads} > {log} 2>&1" + RUN_LAUNCH_END
