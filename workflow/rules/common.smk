@@ -200,6 +200,11 @@ if MPI["ranks"] > 1:
         RUN_LAUNCH = f"rm -rf {MPI_SESSION} && mkdir {MPI_SESSION} && TMPDIR={MPI_SESSION} "
         RUN_LAUNCH_END = f" && rm -rf {MPI_SESSION}"
     RUN_LAUNCH += "{resources.mpi} -n {resources.tasks} "
+# The run rule's command (rules/runs.smk), with the launch around it.
+RUN_SHELL = (
+    f"{RUN_LAUNCH}python -m spinodal.cli run {{input.config}} --ic {{input.glass}}"
+    f" --out {{output}} --threads {{threads}} > {{log}} 2>&1{RUN_LAUNCH_END}"
+)
 
 
 def run_config_yaml(wildcards):

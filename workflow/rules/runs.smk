@@ -41,5 +41,4 @@ rule run:
     conda:
         "../envs/spinodal.yaml"
     shell:
-        RUN_LAUNCH + "python -m spinodal.cli run {input.config} --ic {input.glass} --out {output}"
-        " --threads {threads} > {log} 2>&1" + RUN_LAUNCH_END
+        RUN_SHELL
