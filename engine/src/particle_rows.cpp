@@ -10,7 +10,7 @@ namespace {
 template <class F>
 void for_each_scalar(Particles& p, F&& f) {
   for (auto* v : {&p.mass, &p.u, &p.u_pred, &p.h, &p.rho, &p.f, &p.P, &p.T, &p.c, &p.c_visc,
-                  &p.balsara, &p.dudt, &p.vsig, &p.drho_dt})
+                  &p.balsara, &p.dudt, &p.vsig, &p.drho_dt, &p.rho_rate_prev})
     f(*v);
   for (auto* v : {&p.div_v, &p.curl_v})
     if (v->size() == p.n) f(*v);
@@ -65,7 +65,8 @@ void pack_state(const Particles& p, std::size_t i, std::vector<double>& out) {
     out.push_back(a->y()[i]);
     out.push_back(a->z()[i]);
   }
-  for (const auto* v : {&p.mass, &p.u, &p.u_pred, &p.h, &p.rho, &p.dudt, &p.drho_dt})
+  for (const auto* v :
+       {&p.mass, &p.u, &p.u_pred, &p.h, &p.rho, &p.dudt, &p.drho_dt, &p.rho_rate_prev})
     out.push_back((*v)[i]);
   out.push_back(id_to_double(p.id[i]));
 }
@@ -76,7 +77,8 @@ void unpack_state(Particles& p, std::size_t i, const double* row) {
     a->y()[i] = *row++;
     a->z()[i] = *row++;
   }
-  for (auto* v : {&p.mass, &p.u, &p.u_pred, &p.h, &p.rho, &p.dudt, &p.drho_dt}) (*v)[i] = *row++;
+  for (auto* v : {&p.mass, &p.u, &p.u_pred, &p.h, &p.rho, &p.dudt, &p.drho_dt, &p.rho_rate_prev})
+    (*v)[i] = *row++;
   p.id[i] = double_to_id(*row);
 }
 

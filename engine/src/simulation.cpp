@@ -144,6 +144,7 @@ void Simulation::sort_into_cells() {
   permute(p_.u_pred, order_, scratch_);
   permute(p_.mass, order_, scratch_);
   permute(p_.h, order_, scratch_);
+  permute(p_.rho_rate_prev, order_, scratch_);
   permute(p_.id, order_, scratch_id_);
 }
 
@@ -227,10 +228,15 @@ void Simulation::step() {
       p_.vel_pred.data[k] = p_.vel.data[k] + half * p_.acc.data[k];
     }
     // Predict h from the continuity equation (h^3 rho = const), so that the density pass
-    // usually converges at its first evaluation.
+    // usually converges at its first evaluation (density.hpp).
+    const double dt_prev = dt_prev_;
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i)
-      p_.h[i] *= std::exp(-dt * p_.drho_dt[i] / (3.0 * p_.rho[i]));
+    for (std::size_t i = 0; i < n; ++i) {
+      const double g = p_.drho_dt[i] / p_.rho[i];
+      p_.h[i] = predicted_h(p_.h[i], g, p_.rho_rate_prev[i], dt, dt_prev);
+      p_.rho_rate_prev[i] = g;
+    }
+    dt_prev_ = dt;
   }
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -322,6 +328,8 @@ Simulation::FieldRef Simulation::field_ref(const std::string& field) {
     f.scalar = &p_.vsig;
   else if (field == "drho_dt")
     f.scalar = &p_.drho_dt;
+  else if (field == "rho_rate_prev")
+    f.scalar = &p_.rho_rate_prev;
   return f;
 }
 
@@ -382,6 +390,7 @@ void Simulation::prepare_forces() {
   }
   dt_next_ = limits_.dt;
   forces_stale_ = false;
+  dt_prev_ = 0.0;  // a new state: the next h prediction has no rate of a step before
 }
 
 void Simulation::set_u_by_id(const double* u) {
@@ -413,8 +422,10 @@ void Simulation::set_velocity_by_id(const double* vel) {
   forces_stale_ = true;
 }
 
-void Simulation::restore(double time, long step, double dt_next, double bath_energy) {
+void Simulation::restore(double time, long step, double dt_next, double bath_energy,
+                         double dt_prev) {
   bath_energy_ = bath_energy;
+  dt_prev_ = dt_prev;
   time_ = time;
   step_ = step;
   dt_next_ = dt_next;
@@ -444,6 +455,7 @@ std::size_t Simulation::memory_bytes() const {
                         &p_.dudt,
                         &p_.vsig,
                         &p_.drho_dt,
+                        &p_.rho_rate_prev,
                         &p_.scratch_pf,
                         &p_.scratch_inv_h,
                         &p_.scratch_thread_sums,

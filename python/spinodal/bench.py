@@ -139,7 +139,12 @@ def tiled_glass(n: int, n_ngb: int, seed: int, threads: int, tile: int) -> Initi
     base_n = n // tile**3
     if tile < 1 or base_n * tile**3 != n:
         raise ValueError(f"tile: n = {n} must be tile³ = {tile**3} times an integer")
-    base = bench_glass(base_n, n_ngb, seed, threads)
+    return tiled(bench_glass(base_n, n_ngb, seed, threads), tile)
+
+
+def tiled(base: InitialConditions, tile: int) -> InitialConditions:
+    """tile³ copies of ``base`` in its own box (positions and masses scaled down): the same
+    density field at tile³ times the particles, periodic with period box / tile."""
     shifts = np.stack(np.meshgrid(*[np.arange(tile)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
     pos = ((base.pos[None, :, :] + shifts[:, None, :] * base.box) / tile).reshape(-1, 3)
     return InitialConditions(
@@ -158,6 +163,13 @@ def bench_initial_conditions(
     """The benchmark's particles (glasses and demixed states made once, then cached)."""
     if lattice:
         ic = lattice_ic(n, seed)
+    elif tile > 1 and state == "demixed":
+        if n % tile**3:
+            raise ValueError(f"tile: n = {n} must be tile³ = {tile**3} times an integer")
+        # Copies of the cached demixed state of n / tile³: quenching the tiled glass itself
+        # would cost minutes to an hour at N ~ 10⁶ before the first measured step.
+        base = bench_initial_conditions(n // tile**3, n_ngb, seed, threads, False, 1, state)
+        return tiled(base, tile)
     elif tile > 1:
         ic = tiled_glass(n, n_ngb, seed, threads, tile)
     else:

@@ -200,7 +200,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--tile",
         type=int,
         default=1,
-        help="large N: tile³ copies of the cached glass of N / tile³ particles",
+        help="large N: tile³ copies of the cached glass (or, with --state demixed, of the "
+        "cached demixed state) of N / tile³ particles",
     )
     b.add_argument(
         "--state",

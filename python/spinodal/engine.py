@@ -87,6 +87,7 @@ def by_id(sim: _engine.Simulation, name: str) -> np.ndarray | None:
 # Arrays that make up the engine's state, enough to continue a run to the bit.
 STATE_ARRAYS = (
     "pos", "vel", "u", "mass", "h", "rho", "f", "P", "T", "c", "acc", "dudt", "vsig", "drho_dt",
+    "rho_rate_prev",
 )  # fmt: skip
 
 
@@ -104,6 +105,7 @@ def save_state(sim: _engine.Simulation) -> dict[str, np.ndarray | float | int]:
     state["time"] = sim.time
     state["step"] = sim.step
     state["dt_next"] = sim.dt
+    state["dt_prev"] = sim.dt_prev
     state["bath_energy"] = sim.bath_energy
     return state
 
@@ -129,4 +131,5 @@ def load_state(sim: _engine.Simulation, state: dict[str, np.ndarray]) -> None:
         int(state["step"]),
         float(state["dt_next"]),
         float(state["bath_energy"]),
+        float(state["dt_prev"]),
     )

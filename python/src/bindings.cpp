@@ -318,12 +318,15 @@ PYBIND11_MODULE(_engine, m) {
           },
           "Set velocities (array (N, 3) in initial-condition order).")
       .def("restore", &Simulation::restore, py::arg("time"), py::arg("step"), py::arg("dt_next"),
-           py::arg("bath_energy"),
-           "After writing a saved state into the views, restore time, step and next dt.")
+           py::arg("bath_energy"), py::arg("dt_prev"),
+           "After writing a saved state into the views, restore time, step, next dt and the "
+           "last dt (the h prediction's history).")
       .def_property_readonly("n", [](const Simulation& s) { return s.particles().n; })
       .def_property_readonly("time", &Simulation::time)
       .def_property_readonly("step", &Simulation::step_count)
       .def_property_readonly("dt", &Simulation::dt_next, "The next time step")
+      .def_property_readonly("dt_prev", &Simulation::dt_prev,
+                             "The last time step, for the h prediction (0: no history yet)")
       .def_property_readonly("bath_energy", &Simulation::bath_energy,
                              "Energy added by the heat bath since t = 0")
       .def_property_readonly("box", [](const Simulation& s) { return s.box(); })
@@ -403,6 +406,7 @@ PYBIND11_MODULE(_engine, m) {
       {"dudt", &spinodal::Particles::dudt},
       {"vsig", &spinodal::Particles::vsig},
       {"drho_dt", &spinodal::Particles::drho_dt},
+      {"rho_rate_prev", &spinodal::Particles::rho_rate_prev},
   };
   for (const auto& [name, member] : scalar_views) {
     sim_class.def_property_readonly(name, [member](py::object self) {

@@ -75,3 +75,18 @@ def test_bench_demixed_state_is_half_liquid(cache: Path) -> None:
     assert 0.4 < liquid < 0.9  # measured about 0.5 once the state is made
     with pytest.raises(ValueError, match="state"):
         bench.bench(n=216, n_ngb=40, state="boiling")
+
+
+def test_tiled_demixed_state_is_the_cached_state_repeated(cache: Path) -> None:
+    """--tile with --state demixed: copies of the demixed state of N / tile³ (not a quench
+    of the tiled glass), so every copy of a particle has the original's density."""
+    base = bench.bench_initial_conditions(512, 40, 1, 1, False, 1, "demixed")
+    tiled = bench.bench_initial_conditions(8 * 512, 40, 1, 1, False, 2, "demixed")
+    assert len(list((cache / "states").glob("demixed_*.nc"))) == 1  # only the small one
+    assert tiled.n == 8 * 512
+    np.testing.assert_array_equal(tiled.vel, np.tile(base.vel, (8, 1)))
+    rho_base = _densities(base, 40)
+    rho_tiled = _densities(tiled, 40).reshape(8, 512)
+    np.testing.assert_allclose(rho_tiled, np.broadcast_to(rho_base, (8, 512)), rtol=1e-6)
+    with pytest.raises(ValueError, match="tile"):
+        bench.bench_initial_conditions(1000, 40, 1, 1, False, 3, "demixed")

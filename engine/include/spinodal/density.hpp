@@ -12,6 +12,9 @@
 // sums over several periodic images of a neighbour, and of the particle itself.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+
 #include "spinodal/cell_grid.hpp"
 #include "spinodal/particles.hpp"
 
@@ -29,6 +32,25 @@ struct DensityStats {
 // candidates, for the particles it moves.
 // `ghost` (optional, one flag per particle): copies of other ranks' particles (halo.hpp),
 // which enter the sums of the others but whose own h and density come from their owner.
+// The h of the next step from the continuity equation at fixed N_ngb m_i, h^3 rho = const:
+// ln h changes by -1/3 of the change of ln rho over the step dt. g = (drho/dt)/rho now.
+// With g_prev, the rate of the step before (of length dt_prev > 0), the change is
+// integrated to second order, dt g + dt^2/2 (g - g_prev)/dt_prev: the first-order
+// prediction misses the density pass's tolerance of 1e-4 for 53 % of the particles in a
+// demixed state (N = 32768, N_ngb = 250), the second-order one for 3-5 %, and each miss
+// costs a Newton solve (engine/bench/README.md). The rate's change is used only over a
+// step at least half as long as this one: a step cut short to land on an output time
+// measures mostly the scatter of g that the h solve's own tolerance leaves, and divided by
+// a short dt_prev that scatter made coarse quenches fail (T < 0). For the same reason the
+// correction is kept within |g|, at most twice the first-order change. dt_prev = 0: first
+// order (no history).
+inline double predicted_h(double h, double g, double g_prev, double dt, double dt_prev) {
+  double correction = 0.0;
+  if (dt_prev > 0.0 && dt_prev >= 0.5 * dt)
+    correction = std::clamp(0.5 * dt * (g - g_prev) / dt_prev, -std::abs(g), std::abs(g));
+  return h * std::exp(-dt / 3.0 * (g + correction));
+}
+
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
                              bool velocity_gradient = false, const unsigned char* ghost = nullptr);
 

@@ -17,7 +17,7 @@ void keep_particles(Particles& p, const std::vector<std::size_t>& keep);
 void resize_particles(Particles& p, std::size_t n);
 
 // A migrating particle: its whole integrated and predicted state (kStateWidth doubles).
-constexpr int kStateWidth = 20;
+constexpr int kStateWidth = 21;
 void pack_state(const Particles& p, std::size_t i, std::vector<double>& out);
 void unpack_state(Particles& p, std::size_t i, const double* row);
 

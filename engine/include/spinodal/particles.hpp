@@ -46,6 +46,8 @@ struct Particles {
   // Derived by the force pass.
   Vec3Array acc;
   std::vector<double> dudt, vsig, drho_dt;
+  // (drho/dt)/rho of the step before, for the second-order h prediction (density.hpp).
+  std::vector<double> rho_rate_prev;
   // Scratch of the force pass (f P / rho^2 and 1/h per particle), kept to avoid
   // allocating every step.
   std::vector<double> scratch_pf, scratch_inv_h;

@@ -85,11 +85,13 @@ class Simulation {
   void set_velocity_by_id(const double* vel);
 
   // Restores a saved state (all arrays in internal order, as returned by the views).
-  void restore(double time, long step, double dt_next, double bath_energy);
+  // dt_prev: the last step's length, the h prediction's history (0: none).
+  void restore(double time, long step, double dt_next, double bath_energy, double dt_prev);
 
   double time() const { return time_; }
   long step_count() const { return step_; }
   double dt_next() const { return dt_next_; }
+  double dt_prev() const { return dt_prev_; }
   // Energy the heat bath has added since t = 0 (negative when it cooled the fluid).
   double bath_energy() const { return bath_energy_; }
   const TimeStepLimits& limits() const { return limits_; }
@@ -122,11 +124,11 @@ class Simulation {
   MpiStats mpi_stats() const;
   // A per-particle field of every rank, on rank 0 in id order (n_global * width values,
   // vectors as (n, 3) rows); empty on the other ranks. Collective. Fields: pos, vel, acc,
-  // mass, u, h, rho, T, P, c, f, dudt, vsig, drho_dt.
+  // mass, u, h, rho, T, P, c, f, dudt, vsig, drho_dt, rho_rate_prev.
   std::vector<double> gather(const std::string& field) const;
   // Sets a state field of this rank's particles from an array of all n_global in id order
-  // (pos, vel, acc, u, h, rho, f, P, T, c, dudt, vsig, drho_dt): a saved state resumed on
-  // any number of ranks, followed by restore().
+  // (pos, vel, acc, u, h, rho, f, P, T, c, dudt, vsig, drho_dt, rho_rate_prev): a saved state
+  // resumed on any number of ranks, followed by restore().
   void set_field_by_id(const std::string& field, const double* values);
   // True when `flag` is true on any rank (collective; the flag itself when serial).
   bool any_rank(bool flag) const;
@@ -166,6 +168,7 @@ class Simulation {
   double time_ = 0.0;
   long step_ = 0;
   double dt_next_ = 0.0;
+  double dt_prev_ = 0.0;  // the last step, for the h prediction (0: no history)
   double bath_energy_ = 0.0;
   TimeStepLimits limits_{};
   bool density_valid_ = false;  // positions unchanged since the last density pass
