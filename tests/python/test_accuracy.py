@@ -18,6 +18,7 @@ from spinodal.validation import stability as S
 from spinodal.validation import stability_cells
 from spinodal.validation import study_observables as O
 from spinodal.validation import work_precision as A
+from spinodal.validation.compare_work_precision import compare
 
 
 @pytest.fixture(scope="module")
@@ -217,3 +218,22 @@ def test_dominant_limit_ignores_stage_counts_and_modes() -> None:
     assert dominant(limits, 5e-3) == "conduction"
     assert dominant({**limits, "conduction": 1.0}, 5e-3) == "courant"
     assert dominant({**limits, "conduction": 1.0, "courant": 1.0}, 5e-3) == "dt_max"
+
+
+def test_compare_work_precision_flags_only_changes_beyond_the_seed_spread() -> None:
+    def table(mu_error: float, rho_error: float) -> pd.DataFrame:
+        base = {"N": 4096, "n_ngb": 64, "dt_max": 1e-3, "scene": "PT", "seed": 1}
+        return pd.DataFrame(
+            [
+                {**base, "role": "variant", "error_kind": "mu_l", "error": mu_error},
+                {**base, "role": "variant", "error_kind": "rho_l", "error": rho_error},
+                {**base, "role": "seed_spread", "error_kind": "mu_l", "error": 0.01, "seed": 2},
+                {**base, "role": "seed_spread", "error_kind": "rho_l", "error": 0.02, "seed": 2},
+            ]
+        )
+
+    # mu_l moves by 0.005 (inside its spread 0.01), rho_l by 0.05 (beyond its 0.02).
+    out = compare(table(0.100, 0.200), table(0.105, 0.150)).set_index("error_kind")
+    assert out.loc["mu_l", "change"] == pytest.approx(0.005)
+    assert not out.loc["mu_l", "beyond_spread"]
+    assert out.loc["rho_l", "seed_spread"] == 0.02 and out.loc["rho_l", "beyond_spread"]

@@ -32,6 +32,9 @@ struct DensityStats {
 // candidates, for the particles it moves.
 // `ghost` (optional, one flag per particle): copies of other ranks' particles (halo.hpp),
 // which enter the sums of the others but whose own h and density come from their owner.
+DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
+                             bool velocity_gradient = false, const unsigned char* ghost = nullptr);
+
 // The h of the next step from the continuity equation at fixed N_ngb m_i, h^3 rho = const:
 // ln h changes by -1/3 of the change of ln rho over the step dt. g = (drho/dt)/rho now.
 // With g_prev, the rate of the step before (of length dt_prev > 0), the change is
@@ -50,8 +53,5 @@ inline double predicted_h(double h, double g, double g_prev, double dt, double d
     correction = std::clamp(0.5 * dt * (g - g_prev) / dt_prev, -std::abs(g), std::abs(g));
   return h * std::exp(-dt / 3.0 * (g + correction));
 }
-
-DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
-                             bool velocity_gradient = false, const unsigned char* ghost = nullptr);
 
 }  // namespace spinodal
