@@ -460,10 +460,14 @@ def _snakemake(workdir: Path, configfile: Path, *args: str) -> list[str]:
 
 @pytest.fixture(scope="module")
 def small_study(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """Two runs (ST and one tau at T0 = 0.7) of the tiny study, run without interruption."""
+    """Two runs (ST and one tau at T0 = 0.8) of the tiny study, run without interruption.
+
+    (T0 = 0.8, not deeper: at N = 500, N_ngb = 40 a quench to 0.6-0.7 stops with T < 0 for
+    a few glasses in ten, with the engine before session 9 as with today's; which ones
+    depends on the round-off of the glass. This test is about resuming, not that limit.)"""
     root = tmp_path_factory.mktemp("small_study")
     config = yaml.safe_load((REPO / "config" / "test.yaml").read_text())
-    config["grid"] = {"T0": [0.7], "tau": [1e-4], "pt": False, "st": True}
+    config["grid"] = {"T0": [0.8], "tau": [1e-4], "pt": False, "st": True}
     config["run"] = {"checkpoint": {"interval_wall_s": 0.1}}  # something to resume from
     path = root / "study.yaml"
     path.write_text(yaml.safe_dump(config))
