@@ -26,15 +26,20 @@ CODE = (
 )
 
 
-def run_once(package_dir: str, n: int, ngb: int, steps: int, state: str) -> dict:
+def run_in(package_dir: str, code: str) -> dict:
+    """Python `code` in its own process with the package of `package_dir`; the JSON record
+    it prints last."""
     env = dict(os.environ, PYTHONPATH=package_dir, OPENBLAS_NUM_THREADS="1")
-    code = CODE.format(n=n, ngb=ngb, steps=steps, state=state)
     done = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False
     )
     if done.returncode != 0:
-        raise RuntimeError(f"{package_dir}: bench failed:\n{done.stderr[-2000:]}")
+        raise RuntimeError(f"{package_dir}: run failed:\n{done.stderr[-2000:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def run_once(package_dir: str, n: int, ngb: int, steps: int, state: str) -> dict:
+    return run_in(package_dir, CODE.format(n=n, ngb=ngb, steps=steps, state=state))
 
 
 def main(argv: list[str]) -> int:

@@ -15,11 +15,10 @@ seeds of mu_l at a time, largest over the run) of each engine.
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 import sys
 
 import numpy as np
+from ab_engines import run_in  # this directory (the script's) is on sys.path
 
 CODE = """
 import json, time
@@ -46,13 +45,7 @@ KINDS = {"ST": "scaling", "PT": "none"}
 
 def run(package: str, n: int, ngb: int, t_end: float, seed: int, coupling: str) -> dict:
     code = CODE.format(n=n, ngb=ngb, seed=seed, kind=KINDS[coupling], t_end=t_end)
-    env = dict(os.environ, PYTHONPATH=package, OPENBLAS_NUM_THREADS="1")
-    done = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False
-    )
-    if done.returncode != 0:
-        raise RuntimeError(f"{package}: run failed:\n{done.stderr[-2000:]}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    return run_in(package, code)
 
 
 def main(argv: list[str]) -> int:

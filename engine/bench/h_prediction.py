@@ -9,8 +9,9 @@ g = (drho/dt)/rho, and second order, with the change of g over the step before. 
 prediction misses when its residual |(4 pi/3) h'^3 rho(h') / (N_ngb m) - 1| exceeds the
 tolerance; the residual at h' is that of the settled h plus (3/f) ln(h'/h), f the grad-h
 factor (eq. 7). Each miss costs a Newton solve. (The second order here is unclamped;
-the engine's, density.hpp's predicted_h, also bounds the correction.) "evals" is the engine's own count of
-density evaluations per particle in that step (1 + the Newton iterations).
+the engine's, density.hpp's predicted_h, also bounds the correction.) "evals" is the
+engine's own count of density evaluations per particle in that step (1 + the Newton
+iterations).
 """
 
 from __future__ import annotations
