@@ -35,7 +35,10 @@ quiet_pip install -r environment.txt
 if stale="$(python -m spinodal.identity --check-install "$ROOT" 2>&1 >/dev/null)"; then
   echo "[bootstrap] engine and package match the checkout: nothing to build" >&2
 else
-  echo "[bootstrap] building and installing the engine and package (${stale%%$'\n'*})" >&2
+  reason="${stale%%$'\n'*}"
+  # A new environment has no spinodal at all: say so rather than print Python's error.
+  case "$reason" in *"No module named 'spinodal'"*) reason="not installed yet" ;; esac
+  echo "[bootstrap] building and installing the engine and package ($reason)" >&2
   quiet_pip install --no-build-isolation --no-deps .
 fi
 if ! python -m spinodal.identity --source "$ROOT" >/dev/null; then

@@ -11,6 +11,7 @@
 
 #include "spinodal/ghost_cells.hpp"
 #include "spinodal/kernel.hpp"
+#include "spinodal/pair_select.hpp"
 #include "spinodal/thread_sums.hpp"
 
 #if (defined(__AVX512F__) && defined(__AVX512VL__)) || defined(__AVX2__)
@@ -20,31 +21,6 @@
 namespace spinodal {
 
 namespace {
-
-#if !(defined(__AVX512F__) && defined(__AVX512VL__)) && defined(__AVX2__)
-// AVX2 has no compress store. For each 4-bit mask of kept lanes, the permutation that
-// packs those lanes to the front: as 32-bit halves of 4 doubles (for vpermps over 8
-// floats) and as 4 32-bit lanes (for the indices).
-struct LeftPack {
-  alignas(32) std::int32_t doubles[16][8];
-  alignas(16) std::int32_t ints[16][4];
-};
-constexpr LeftPack make_left_pack() {
-  LeftPack t{};
-  for (int mask = 0; mask < 16; ++mask) {
-    int kept = 0;
-    for (int lane = 0; lane < 4; ++lane) {
-      if (!(mask & (1 << lane))) continue;
-      t.doubles[mask][2 * kept] = 2 * lane;
-      t.doubles[mask][2 * kept + 1] = 2 * lane + 1;
-      t.ints[mask][kept] = lane;
-      ++kept;
-    }
-  }
-  return t;
-}
-constexpr LeftPack kLeftPack = make_left_pack();
-#endif
 
 // The Newton solve's first candidates: those within this factor of the larger of the
 // predicted h and the first Newton estimate (h grows by more in one step only rarely).
@@ -294,12 +270,15 @@ HSolution solve_smoothing_length(const Candidates& cand, double h_guess, double 
 // their index and the sums the pairs give them (as in the force pass).
 struct PairBuffer {
   std::vector<std::size_t> index;
-  std::vector<double> x, y, z, m, inv_h, rho, drho_dh;
+  std::vector<double> x, y, z, m, h2, inv_h, rho, drho_dh;
   // Velocities and the velocity-gradient sums (Balsara switch only).
   std::vector<double> vx, vy, vz, div, curl_x, curl_y, curl_z;
+  // One row's interacting pairs (pair_select.hpp) and what each gives to its j, packed.
+  std::vector<std::uint32_t> sel;
+  std::vector<double> row_w, row_dh, row_div, row_cx, row_cy, row_cz;
   void clear() {
     index.clear();
-    for (auto* v : {&x, &y, &z, &m, &inv_h, &vx, &vy, &vz}) v->clear();
+    for (auto* v : {&x, &y, &z, &m, &h2, &inv_h, &vx, &vy, &vz}) v->clear();
   }
 };
 
@@ -318,6 +297,7 @@ void fill_pair_buffer(const Particles& p, const CellGrid& grid, int c, const dou
                             b.y.push_back(yj);
                             b.z.push_back(zj);
                             b.m.push_back(p.mass[j]);
+                            b.h2.push_back(p.h[j] * p.h[j]);
                             b.inv_h.push_back(inv_h[j]);
                             if constexpr (kVelocity) {
                               b.vx.push_back(p.vel_pred.x()[j]);
@@ -329,6 +309,12 @@ void fill_pair_buffer(const Particles& p, const CellGrid& grid, int c, const dou
   b.drho_dh.assign(b.x.size(), 0.0);
   if constexpr (kVelocity)
     for (auto* v : {&b.div, &b.curl_x, &b.curl_y, &b.curl_z}) v->assign(b.x.size(), 0.0);
+  const std::size_t row = b.x.size() + 8;  // the longest row, in whole vectors
+  if (b.sel.size() < row) {
+    b.sel.resize(row);
+    for (auto* v : {&b.row_w, &b.row_dh, &b.row_div, &b.row_cx, &b.row_cy, &b.row_cz})
+      v->resize(row);
+  }
 }
 
 // (1 + 5q)(1 - q)^5_+: the kernel gradient factor F = (dW/dr)/r in units of
@@ -475,10 +461,18 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
       double *jw = b.rho.data(), *jdh = b.drho_dh.data();
       double *jdiv = b.div.data(), *jcx = b.curl_x.data(), *jcy = b.curl_y.data(),
              *jcz = b.curl_z.data();
+      const double* bh2 = b.h2.data();
+      std::uint32_t* sel = b.sel.data();
+      double *rw = b.row_w.data(), *rdh = b.row_dh.data(), *rdiv = b.row_div.data();
+      double *rcx = b.row_cx.data(), *rcy = b.row_cy.data(), *rcz = b.row_cz.data();
       const std::size_t first = grid.cell_begin(c);
       for (std::size_t i = first; i < grid.cell_end(c); ++i) {
         const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
         const double m_i = p.mass[i], inv_hi = inv_h[i];
+        const std::size_t li = i - first;  // i's own place in the buffer
+        // The buffered particles after i within max(h_i, h_j) (pair_select.hpp).
+        const std::size_t n_sel =
+            select_pairs(xi, yi, zi, p.h[i] * p.h[i], bx, by, bz, bh2, li + 1, nb, sel);
         // The self term, W(0, h_i) m_i: w(0) = 1, 3 w + q dw/dq = 3.
         double w_i = m_i, dh_i = 3.0 * m_i;
         // With kVelocity also the velocity-gradient sums; without, they stay zero and the
@@ -487,15 +481,16 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
         const double vzi = p.vel_pred.z()[i];
         double div_i = 0.0, cx_i = 0.0, cy_i = 0.0, cz_i = 0.0;
 #pragma omp simd reduction(+ : w_i, dh_i, div_i, cx_i, cy_i, cz_i)
-        for (std::size_t k = i - first + 1; k < nb; ++k) {
+        for (std::size_t s = 0; s < n_sel; ++s) {
+          const int k = static_cast<int>(sel[s]);
           const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
           const KernelSums si = kernel_sums(r * inv_hi);
           const KernelSums sj = kernel_sums(r * binv_h[k]);
           w_i += bm[k] * si.w;
           dh_i += bm[k] * si.dh;
-          jw[k] += m_i * sj.w;
-          jdh[k] += m_i * sj.dh;
+          rw[s] = m_i * sj.w;
+          rdh[s] = m_i * sj.dh;
           if constexpr (kVelocity) {
             // v_ij . r_ij and v_ij x r_ij are the same seen from j (both factors flip).
             const double dvx = vxi - bvx[k], dvy = vyi - bvy[k], dvz = vzi - bvz[k];
@@ -508,21 +503,32 @@ void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double
             cx_i += gi * cx;
             cy_i += gi * cy;
             cz_i += gi * cz;
-            jdiv[k] += gj * v_dot_r;
-            jcx[k] += gj * cx;
-            jcy[k] += gj * cy;
-            jcz[k] += gj * cz;
+            rdiv[s] = gj * v_dot_r;
+            rcx[s] = gj * cx;
+            rcy[s] = gj * cy;
+            rcz[s] = gj * cz;
+          }
+        }
+        // What the pairs give to each j (AVX2 has no scatter: a scalar loop).
+        for (std::size_t s = 0; s < n_sel; ++s) {
+          const std::uint32_t k = sel[s];
+          jw[k] += rw[s];
+          jdh[k] += rdh[s];
+          if constexpr (kVelocity) {
+            jdiv[k] += rdiv[s];
+            jcx[k] += rcx[s];
+            jcy[k] += rcy[s];
+            jcz[k] += rcz[s];
           }
         }
         if constexpr (kVelocity) {
-          const std::size_t li = i - first;
           jdiv[li] += div_i;
           jcx[li] += cx_i;
           jcy[li] += cy_i;
           jcz[li] += cz_i;
         }
-        jw[i - first] += w_i;
-        jdh[i - first] += dh_i;
+        jw[li] += w_i;
+        jdh[li] += dh_i;
       }
       for (std::size_t k = 0; k < nb; ++k) {
         sum_w[b.index[k]] += jw[k];

@@ -9,6 +9,7 @@
 #include "spinodal/ghost_cells.hpp"
 #include "spinodal/kernel.hpp"
 #include "spinodal/pair_physics.hpp"
+#include "spinodal/pair_select.hpp"
 #include "spinodal/thread_sums.hpp"
 
 namespace spinodal {
@@ -31,18 +32,30 @@ struct ForceSums {
 struct ForceBuffer {
   std::vector<std::size_t> index;
   std::vector<std::uint32_t> index32;  // the same, for the recorded conduction pairs
-  std::vector<double> cond;            // conduction coefficients of one row (RKL2)
-  std::vector<double> x, y, z, vx, vy, vz, m, h, inv_h, rho, inv_rho, pf, c, c_visc, balsara, T;
+  std::vector<double> x, y, z, vx, vy, vz, m, h2, inv_h, rho, inv_rho, pf, c, c_visc, balsara, T;
   std::vector<double> ax, ay, az, dudt, div, vsig;
+  // One row's interacting pairs (pair_select.hpp): their places in the buffer, and what
+  // each gives to its j (added to the sums above after the row), packed in the same order.
+  std::vector<std::uint32_t> sel, sel_j;  // sel_j: their particle indices (RKL2 record)
+  std::vector<double> row_ax, row_ay, row_az, row_dudt, row_div, row_vsig;
+  std::vector<double> cond;  // conduction coefficients of one row (RKL2)
   void clear() {
     index.clear();
     index32.clear();
-    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &m, &h, &inv_h, &rho, &inv_rho, &pf, &c, &c_visc,
+    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &m, &h2, &inv_h, &rho, &inv_rho, &pf, &c, &c_visc,
                     &balsara, &T})
       v->clear();
   }
+  // Zeroes the sums, and sizes the row arrays for the longest row (whole vectors of 8).
   void zero_sums() {
     for (auto* v : {&ax, &ay, &az, &dudt, &div, &vsig}) v->assign(x.size(), 0.0);
+    const std::size_t row = x.size() + 8;
+    if (sel.size() < row) {
+      sel.resize(row);
+      sel_j.resize(row);
+      for (auto* v : {&row_ax, &row_ay, &row_az, &row_dudt, &row_div, &row_vsig, &cond})
+        v->resize(row);
+    }
   }
 };
 
@@ -64,7 +77,7 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
                             b.vy.push_back(p.vel_pred.y()[j]);
                             b.vz.push_back(p.vel_pred.z()[j]);
                             b.m.push_back(p.mass[j]);
-                            b.h.push_back(p.h[j]);
+                            b.h2.push_back(p.h[j] * p.h[j]);
                             b.inv_h.push_back(inv_h[j]);
                             b.rho.push_back(p.rho[j]);
                             b.inv_rho.push_back(1.0 / p.rho[j]);
@@ -78,8 +91,10 @@ void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
 }
 
 // Every pair once (Newton's third law): particle i of the cell against the buffered
-// particles after it. Each side's terms come from the same per-pair functions with the
-// roles of i and j swapped; the compiler shares what the two have in common.
+// particles after it that lie within max(h_i, h_j) (pair_select.hpp). Each side's terms
+// come from the same per-pair functions with the roles of i and j swapped; the compiler
+// shares what the two have in common. What a pair gives to j is packed per row and added
+// to j's sums after the row (AVX2 has no scatter).
 // kRecord: store every pair's conduction coefficient for the RKL2 stages
 // (conduction_pairs.hpp) instead of adding conduction to du/dt.
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
@@ -91,14 +106,16 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
   const std::size_t nb = b.x.size();
   const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
   const double *bvx = b.vx.data(), *bvy = b.vy.data(), *bvz = b.vz.data();
-  const double *bm = b.m.data(), *bh = b.h.data(), *binv_h = b.inv_h.data();
+  const double *bm = b.m.data(), *bh2 = b.h2.data(), *binv_h = b.inv_h.data();
   const double *brho = b.rho.data(), *binv_rho = b.inv_rho.data();
   const double *bpf = b.pf.data(), *bc = b.c.data(), *bT = b.T.data();
   const double *bcv = b.c_visc.data(), *bbal = b.balsara.data();
   double *jax = b.ax.data(), *jay = b.ay.data(), *jaz = b.az.data();
   double *jdudt = b.dudt.data(), *jdiv = b.div.data(), *jvsig = b.vsig.data();
-  if constexpr (kRecord) b.cond.resize(nb);
-  double* bcond = b.cond.data();
+  std::uint32_t* sel = b.sel.data();
+  double *rax = b.row_ax.data(), *ray = b.row_ay.data(), *raz = b.row_az.data();
+  double *rdudt = b.row_dudt.data(), *rdiv = b.row_div.data(), *rvsig = b.row_vsig.data();
+  double* rcond = b.cond.data();
   const std::size_t first = grid.cell_begin(cell);
   for (std::size_t i = first; i < grid.cell_end(cell); ++i) {
     const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
@@ -107,12 +124,15 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
     const double rho_i = p.rho[i], pf_i = pf[i], c_i = p.c[i], T_i = p.T[i];
     const double cv_i = p.c_visc[i], bal_i = p.balsara[i];
     const double kappa_i = kappa0 * rho_i, inv_rho_i = 1.0 / rho_i;
+    const std::size_t li = i - first;  // i's own place in the buffer (its sums live there too)
+    const std::size_t n_sel = select_pairs(xi, yi, zi, hi2, bx, by, bz, bh2, li + 1, nb, sel);
     double ax = 0.0, ay = 0.0, az = 0.0, dudt = 0.0, div = 0.0;
     double vsig_max = 2.0 * c_i;
     // Branch-free so that it vectorises: kernels vanish beyond their support.
-    // r_ij = x_i - (x_j + shift); the loop starts after i's own place in the buffer.
+    // r_ij = x_i - (x_j + shift).
 #pragma omp simd reduction(+ : ax, ay, az, dudt, div) reduction(max : vsig_max)
-    for (std::size_t k = i - first + 1; k < nb; ++k) {
+    for (std::size_t s = 0; s < n_sel; ++s) {
+      const int k = static_cast<int>(sel[s]);
       const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
       const double r2 = dx * dx + dy * dy + dz * dz;
       const double r = std::sqrt(r2);
@@ -123,22 +143,22 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
       const double dvx = vxi - bvx[k], dvy = vyi - bvy[k], dvz = vzi - bvz[k];
       const double v_dot_r = dvx * dx + dvy * dy + dvz * dz;  // the same seen from j
       const double m_j = bm[k];
-      double s_i = 0.0, s_j = 0.0, du_i = 0.0, du_j = 0.0;
+      double s_i = 0.0, s_j = 0.0, du_i = 0.0, du_j = 0.0, div_j = 0.0, vsig_pair = 0.0;
       if constexpr (kMomentum) {
         s_i += pressure_acceleration_factor(m_j, pf_i, bpf[k], F_i, F_j);
         s_j += pressure_acceleration_factor(m_i, bpf[k], pf_i, F_j, F_i);
         div += m_j * F_i * v_dot_r;
-        jdiv[k] += m_i * F_j * v_dot_r;
+        div_j = m_i * F_j * v_dot_r;
         du_i += work_term(m_j, pf_i, F_i, v_dot_r);
         du_j += work_term(m_i, bpf[k], F_j, v_dot_r);
-        const double in_range = r2 < std::max(hi2, bh[k] * bh[k]) ? 1.0 : 0.0;
+        // (The selection's margin can admit a pair just beyond both supports.)
+        const double in_range = r2 < std::max(hi2, bh2[k]) ? 1.0 : 0.0;
         const double w = approach_speed(v_dot_r, inv_r);
         const double v_sig = c_i + bc[k] - 3.0 * w;
         // Maxima of values, not std::max, which returns a reference: GCC vectorises a
         // load through a pointer chosen by a comparison only with AVX-512's masks.
-        const double vsig_pair = in_range * v_sig, vsig_j = jvsig[k];
+        vsig_pair = in_range * v_sig;
         vsig_max = vsig_max > vsig_pair ? vsig_max : vsig_pair;
-        jvsig[k] = vsig_j > vsig_pair ? vsig_j : vsig_pair;
         if constexpr (kViscosity) {
           // The viscosity's own sound speed (Params::viscosity_sound_speed) and the
           // Balsara factors (1 when the switch is off); v_sig above, for the Courant
@@ -153,7 +173,7 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
         }
       }
       if constexpr (kRecord)
-        bcond[k] = conduction_coefficient(inv_rho_i, binv_rho[k], kappa_i, kappa0 * brho[k], F_bar);
+        rcond[s] = conduction_coefficient(inv_rho_i, binv_rho[k], kappa_i, kappa0 * brho[k], F_bar);
       if constexpr (kConduction) {
         const double kappa_j = kappa0 * brho[k];
         du_i += conduction_term(m_j, inv_rho_i, binv_rho[k], kappa_i, kappa_j, T_i, bT[k], F_bar);
@@ -163,16 +183,30 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
       ax += s_i * dx;
       ay += s_i * dy;
       az += s_i * dz;
-      jax[k] -= s_j * dx;
-      jay[k] -= s_j * dy;
-      jaz[k] -= s_j * dz;
+      rax[s] = s_j * dx;
+      ray[s] = s_j * dy;
+      raz[s] = s_j * dz;
       dudt += du_i;
-      jdudt[k] += du_j;
+      rdudt[s] = du_j;
+      rdiv[s] = div_j;
+      rvsig[s] = vsig_pair;
     }
-    const std::size_t li = i - first;  // i's own sums live in the buffer too
-    if constexpr (kRecord)
-      ConductionPairs::append_row(*record, static_cast<std::uint32_t>(i), bcond + li + 1,
-                                  b.index32.data() + li + 1, nb - li - 1);
+    for (std::size_t s = 0; s < n_sel; ++s) {
+      const std::uint32_t k = sel[s];
+      jax[k] -= rax[s];
+      jay[k] -= ray[s];
+      jaz[k] -= raz[s];
+      jdudt[k] += rdudt[s];
+      if constexpr (kMomentum) {
+        jdiv[k] += rdiv[s];
+        jvsig[k] = jvsig[k] > rvsig[s] ? jvsig[k] : rvsig[s];
+      }
+    }
+    if constexpr (kRecord) {
+      std::uint32_t* sel_j = b.sel_j.data();
+      for (std::size_t s = 0; s < n_sel; ++s) sel_j[s] = b.index32[sel[s]];
+      ConductionPairs::append_row(*record, static_cast<std::uint32_t>(i), rcond, sel_j, n_sel);
+    }
     jax[li] += ax;
     jay[li] += ay;
     jaz[li] += az;

@@ -35,6 +35,7 @@ rule paper_check_run:
     params:
         engine=ENGINE_ID,
     threads: int(PAPER_CHECK["run"].get("threads", 2))
+    priority: lambda wildcards: int(round(10 * float(wildcards.t_max)))  # the longest first
     conda:
         "../envs/spinodal.yaml"
     shell:

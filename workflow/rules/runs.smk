@@ -36,6 +36,7 @@ rule run:
     params:
         engine=ENGINE_ID,
     threads: config["threads"]["run"]
+    priority: run_priority
     resources:
         **RUN_MPI_RESOURCES,
     conda:
