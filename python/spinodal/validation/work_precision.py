@@ -296,6 +296,11 @@ def run_problems(
     return out
 
 
+def _tick_text(v: float, _: Any = None) -> str:
+    """A log-axis tick label: whole numbers as such (300, not 3e+02), others in 2 digits."""
+    return f"{v:.0f}" if 1.0 <= v < 1e5 and float(v).is_integer() else f"{v:.2g}"
+
+
 def _draw_panel(ax: Any, df: pd.DataFrame, title: str, cost: str) -> None:
     """Error against cost, log-log: points labelled, lines over N at fixed N_ngb and dt.
 
@@ -343,8 +348,10 @@ def _draw_panel(ax: Any, df: pd.DataFrame, title: str, cost: str) -> None:
     for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
         decades = math.log10(max(lim) / min(lim)) if min(lim) > 0 else 10.0
         subs = (1.0, 2.0, 5.0) if decades < 1.2 else (1.0, 3.0) if decades < 2.5 else (1.0,)
+        if axis is ax.xaxis and decades >= 1.2:
+            subs = (1.0,)  # the panels are narrow: "100 300" labels ran into each other
         axis.set_major_locator(LogLocator(base=10.0, subs=subs, numticks=5))
-        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.2g}"))
+        axis.set_major_formatter(FuncFormatter(_tick_text))
         axis.set_minor_locator(LogLocator(base=10.0, subs=tuple(range(2, 10)), numticks=15))
         axis.set_minor_formatter(NullFormatter())
     ax.set_title(title)
