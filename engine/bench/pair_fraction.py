@@ -6,9 +6,10 @@ particle snapshots (Fig. 1's snapshots of the default study).
 For every snapshot: the interacting pairs per particle (r < max(h_i, h_j), each pair
 counted for both of its particles) and the pair evaluations per particle of loops that
 pair each particle with every buffered particle of its cell's buffer. The buffer is
-modelled as the engine builds it (cell_grid.hpp, density.cpp, forces.cpp): the particles
-within max(cell's largest h, their own h) of the cell's box, with a uniform grid of cells
-of about CELL_PARTICLES (default 20, Params.cell_particles) particles; each pair once.
+modelled on the engine's (cell_grid.hpp, density.cpp, forces.cpp): the particles within
+max(cell's largest h, their own h) of the cell's box, on a uniform grid of cells of about
+CELL_PARTICLES (default 20, Params.cell_particles) particles. The engine's half shells
+and ownership by the wider cell are approximated by halving the full shell's count.
 """
 
 from __future__ import annotations

@@ -2,6 +2,7 @@
 // plain loop over the same buffer: the same places, in the same order, for rows that start
 // anywhere (not only at multiples of the vector width), and nothing written past the room
 // it is promised.
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -47,13 +48,34 @@ int main() {
   }
   check::truth(rows > 50, "rows tested");
 
-  // The margin: a pair just inside a kernel by rounding is kept; one clearly beyond both
-  // kernels is not (it would add only zeros).
-  const double bx[2] = {0.2 * (1.0 - 1e-15), 0.2 * (1.0 + 1e-9)}, zero2[2] = {0.0, 0.0};
-  const double h2s[2] = {0.0, 0.0};
-  std::uint32_t sel[16];
-  const std::size_t kept =
-      spinodal::select_pairs(0.0, 0.0, 0.0, 0.04, bx, zero2, zero2, h2s, 0, 2, sel);
-  check::truth(kept == 1 && sel[0] == 0, "r just below h kept, r = h (1 + 1e-9) dropped");
+  // The margin: every pair whose kernel the pair loops evaluate as non-zero, q = r (1/h) < 1
+  // with r = sqrt(r^2) as they compute it, must be selected, also where rounding puts r^2 at
+  // or above h^2. Pairs at a few ulps around r = h, for many h; without the margin some of
+  // them are lost.
+  std::uniform_real_distribution<double> uh(0.05, 0.5);
+  int edge_pairs = 0, lost = 0, far_kept = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const double h = uh(rng);
+    double r = h;
+    for (int ulp = 0; ulp < 3; ++ulp) r = std::nextafter(r, 0.0);
+    for (int ulp = 0; ulp < 7; ++ulp, r = std::nextafter(r, 1.0)) {
+      const double bx[1] = {r}, zero[1] = {0.0}, h2[1] = {0.0};
+      std::uint32_t sel[16];
+      const std::size_t kept =
+          spinodal::select_pairs(0.0, 0.0, 0.0, h * h, bx, zero, zero, h2, 0, 1, sel);
+      const double q = std::sqrt(r * r) * (1.0 / h);
+      if (q < 1.0) {
+        ++edge_pairs;
+        lost += kept == 1 ? 0 : 1;
+      }
+    }
+    const double beyond[1] = {h * (1.0 + 1e-9)}, zero[1] = {0.0}, h2[1] = {0.0};
+    std::uint32_t sel[16];
+    far_kept += static_cast<int>(
+        spinodal::select_pairs(0.0, 0.0, 0.0, h * h, beyond, zero, zero, h2, 0, 1, sel));
+  }
+  check::truth(edge_pairs > 10000, "pairs at the kernel's edge tested");
+  check::truth(lost == 0, "no pair with q < 1 dropped at the kernel's edge");
+  check::truth(far_kept == 0, "pairs at r = h (1 + 1e-9) dropped");
   return check::report("test_pair_select");
 }

@@ -2,11 +2,12 @@
 //
 // The pair-symmetric loops (density.cpp, forces.cpp) pair particle i of a cell with every
 // particle after it in the cell's buffer. Most of these candidates lie beyond both kernels:
-// at N = 8192, N_ngb = 64, in a demixed state, about 9 in 10 (engine/bench/README.md,
-// session 10). The physics costs as much on a candidate out of range as on a real pair,
-// since the loops are branch-free. select_pairs therefore computes r^2 over the whole row
-// first (a short vectorised loop) and packs the places k of the candidates within
-// max(h_i, h_k) to the front of `sel`; the physics then runs over `sel` only.
+// at N = 8192, N_ngb = 64, 83 % in the glass and 88 % in a demixed state
+// (engine/bench/pair_fraction.py; engine/bench/README.md, session 10). The physics costs
+// as much on a candidate out of range as on a real pair, since the loops are branch-free.
+// select_pairs therefore computes r^2 over the whole row first (a short vectorised loop)
+// and packs the places k of the candidates within max(h_i, h_k) to the front of `sel`; the
+// physics then runs over `sel` only.
 //
 // The selection keeps every pair whose kernel terms can be non-zero (a margin of 1e-12
 // in r^2 covers the rounding of q = r / h), so the sums are those of the whole row up to
