@@ -153,7 +153,7 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
       send_[t.rank].push_back(i);
       std::vector<double>& out = rows[t.rank];
       out.insert(out.end(), {x, y, z, p.vel_pred.x()[i], p.vel_pred.y()[i], p.vel_pred.z()[i],
-                             p.mass[i], p.h[i], p.u_pred[i], id_to_double(p.id[i])});
+                             p.mass[i], p.h[i], p.u_pred[i], id_to_double(p.ids[i])});
     }
   }
   for (const auto& r : rows) stats_.sent_doubles += static_cast<long>(r.size());
@@ -176,7 +176,7 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
     p.mass[i] = row[6];
     p.h[i] = row[7];
     p.u_pred[i] = p.u[i] = row[8];
-    p.id[i] = double_to_id(row[9]);
+    p.ids[i] = double_to_id(row[9]);
     ghost_slot_[k] = i;
   }
   ghost_.assign(p.n, 0);

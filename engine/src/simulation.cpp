@@ -28,25 +28,6 @@ double seconds_since(Clock::time_point t0) {
 
 using ArrayMap = Eigen::Map<const Eigen::ArrayXd>;
 
-template <typename T>
-void permute(std::vector<T>& v, const std::vector<std::int64_t>& order, std::vector<T>& scratch) {
-  const std::size_t n = order.size();
-  scratch.resize(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t k = 0; k < n; ++k) scratch[k] = v[order[k]];
-  std::copy(scratch.begin(), scratch.end(), v.begin());  // same buffer: views stay valid
-}
-
-void permute(Vec3Array& a, const std::vector<std::int64_t>& order, std::vector<double>& scratch) {
-  const std::size_t n = order.size();
-  scratch.resize(n);
-  for (double* comp : {a.x(), a.y(), a.z()}) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) scratch[k] = comp[order[k]];
-    std::copy(scratch.begin(), scratch.end(), comp);
-  }
-}
-
 void check_params(const Params& p, const std::array<double, 3>& box, std::size_t n) {
   auto fail = [](const std::string& what) { throw std::invalid_argument(what); };
   if (n == 0) fail("no particles");
@@ -96,7 +77,7 @@ Simulation::Simulation(std::size_t n, const double* pos, const double* vel, cons
     p_.vel.z()[i] = vel[3 * i + 2];
     p_.mass[i] = mass[i];
     p_.u[i] = u[i];
-    p_.id[i] = static_cast<std::int64_t>(i);
+    p_.ids[i] = static_cast<std::int64_t>(i);
     if (!(mass[i] > 0.0)) throw std::invalid_argument("mass: every particle mass must be > 0");
     total_mass += mass[i];
   }
@@ -107,7 +88,7 @@ Simulation::Simulation(std::size_t n, const double* pos, const double* vel, cons
   // First guess of h from the mean density; the density pass solves it exactly.
   const double mean_rho = total_mass / (box[0] * box[1] * box[2]);
   const double half_box = 0.5 * std::min({box[0], box[1], box[2]});
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < p_.n; ++i) {  // across ranks, this rank's particles
     const double h = std::cbrt(3.0 * params.n_ngb * p_.mass[i] / (4.0 * kPi * mean_rho));
     p_.h[i] = std::min(h, 0.99 * half_box);
   }
@@ -137,15 +118,7 @@ void Simulation::sort_into_cells() {
   const double n_cells_from = static_cast<double>(mpi_ ? n_global_ : p_.n);
   const double cell_edge = std::cbrt(params_.cell_particles * volume / n_cells_from);
   grid_.build(p_.pos.x(), p_.pos.y(), p_.pos.z(), p_.n, box_, cell_edge, order_);
-  permute(p_.pos, order_, scratch_);
-  permute(p_.vel, order_, scratch_);
-  permute(p_.vel_pred, order_, scratch_);
-  permute(p_.u, order_, scratch_);
-  permute(p_.u_pred, order_, scratch_);
-  permute(p_.mass, order_, scratch_);
-  permute(p_.h, order_, scratch_);
-  permute(p_.rho_rate_prev, order_, scratch_);
-  permute(p_.id, order_, scratch_id_);
+  permute_particles(p_, order_, scratch_, scratch_id_);
 }
 
 void Simulation::compute_state(double dt) {
@@ -162,7 +135,7 @@ void Simulation::compute_state(double dt) {
     const DensityStats s =
         compute_density(p_, grid_, params_.n_ngb, params_.h_tolerance, velocity_gradient);
     if (s.too_wide >= 0)
-      throw NumericalFailure(p_.id[s.too_wide], "h", p_.h[s.too_wide], time_,
+      throw NumericalFailure(p_.ids[s.too_wide], "h", p_.h[s.too_wide], time_,
                              "the smoothing length for n_ngb neighbours exceeds the box (the "
                              "whole box holds too few particles): use more particles or a "
                              "smaller n_ngb");
@@ -186,9 +159,9 @@ void Simulation::check_forces_finite() const {
   for (std::size_t i = 0; i < p_.n; ++i) {
     const double a = p_.acc.x()[i] + p_.acc.y()[i] + p_.acc.z()[i];
     if (!std::isfinite(a))
-      throw NumericalFailure(p_.id[i], "acceleration", a, time_, "non-finite acceleration");
+      throw NumericalFailure(p_.ids[i], "acceleration", a, time_, "non-finite acceleration");
     if (!std::isfinite(p_.dudt[i]))
-      throw NumericalFailure(p_.id[i], "du/dt", p_.dudt[i], time_, "non-finite du/dt");
+      throw NumericalFailure(p_.ids[i], "du/dt", p_.dudt[i], time_, "non-finite du/dt");
   }
 }
 
@@ -298,59 +271,22 @@ bool Simulation::any_rank(bool flag) const {
   return v > 0.0;
 }
 
-Simulation::FieldRef Simulation::field_ref(const std::string& field) {
-  FieldRef f;
-  if (field == "pos")
-    f.vec = &p_.pos;
-  else if (field == "vel")
-    f.vec = &p_.vel;
-  else if (field == "acc")
-    f.vec = &p_.acc;
-  else if (field == "mass")
-    f.scalar = &p_.mass;
-  else if (field == "u")
-    f.scalar = &p_.u;
-  else if (field == "h")
-    f.scalar = &p_.h;
-  else if (field == "rho")
-    f.scalar = &p_.rho;
-  else if (field == "f")
-    f.scalar = &p_.f;
-  else if (field == "P")
-    f.scalar = &p_.P;
-  else if (field == "T")
-    f.scalar = &p_.T;
-  else if (field == "c")
-    f.scalar = &p_.c;
-  else if (field == "dudt")
-    f.scalar = &p_.dudt;
-  else if (field == "vsig")
-    f.scalar = &p_.vsig;
-  else if (field == "drho_dt")
-    f.scalar = &p_.drho_dt;
-  else if (field == "rho_rate_prev")
-    f.scalar = &p_.rho_rate_prev;
-  return f;
-}
-
 void Simulation::set_field_by_id(const std::string& field, const double* values) {
-  const FieldRef f = field_ref(field);
-  Vec3Array* vec = f.vec;
-  std::vector<double>* scalar = f.scalar;
-  // Masses are fixed for a run.
-  if ((!vec && !scalar) || scalar == &p_.mass)
-    throw std::invalid_argument("set_field_by_id: unknown or fixed field '" + field + "'");
+  const auto f = find_field(p_, field);
+  if ((!f.vec && !f.scalar) || !f.info.has(kSaved) || f.info.has(kFixed))
+    throw std::invalid_argument("set_field_by_id: '" + field +
+                                "' is not a field of the saved state that may change");
   for (std::size_t i = 0; i < p_.n; ++i) {
-    const auto k = static_cast<std::size_t>(p_.id[i]);
-    if (vec) {
-      vec->x()[i] = values[3 * k];
-      vec->y()[i] = values[3 * k + 1];
-      vec->z()[i] = values[3 * k + 2];
+    const auto k = static_cast<std::size_t>(p_.ids[i]);
+    if (f.vec) {
+      f.vec->x()[i] = values[3 * k];
+      f.vec->y()[i] = values[3 * k + 1];
+      f.vec->z()[i] = values[3 * k + 2];
     } else {
-      (*scalar)[i] = values[k];
+      (*f.scalar)[i] = values[k];
     }
   }
-  if (vec == &p_.pos) wrap_positions();
+  if (f.vec == &p_.pos) wrap_positions();
 }
 
 void Simulation::prepare_forces() {
@@ -394,14 +330,14 @@ void Simulation::prepare_forces() {
 }
 
 void Simulation::set_u_by_id(const double* u) {
-  for (std::size_t i = 0; i < p_.n; ++i) p_.u[i] = u[p_.id[i]];
+  for (std::size_t i = 0; i < p_.n; ++i) p_.u[i] = u[p_.ids[i]];
   forces_stale_ = true;
   refresh_derived();
 }
 
 void Simulation::set_temperature_by_id(const double* T) {
   for (std::size_t i = 0; i < p_.n; ++i)
-    p_.u[i] = params_.eos.internal_energy(p_.rho[i], T[p_.id[i]]);
+    p_.u[i] = params_.eos.internal_energy(p_.rho[i], T[p_.ids[i]]);
   forces_stale_ = true;
   refresh_derived();
 }
@@ -414,7 +350,7 @@ void Simulation::set_temperature(double T) {
 
 void Simulation::set_velocity_by_id(const double* vel) {
   for (std::size_t i = 0; i < p_.n; ++i) {
-    const std::int64_t k = p_.id[i];
+    const std::int64_t k = p_.ids[i];
     p_.vel.x()[i] = vel[3 * k];
     p_.vel.y()[i] = vel[3 * k + 1];
     p_.vel.z()[i] = vel[3 * k + 2];
@@ -436,32 +372,8 @@ void Simulation::restore(double time, long step, double dt_next, double bath_ene
 }
 
 std::size_t Simulation::memory_bytes() const {
-  std::size_t bytes = 0;
-  for (const auto* v : {&p_.pos.data, &p_.vel.data, &p_.vel_pred.data, &p_.acc.data})
-    bytes += v->capacity() * sizeof(double);
-  for (const auto* v : {&p_.mass,
-                        &p_.u,
-                        &p_.u_pred,
-                        &p_.h,
-                        &p_.rho,
-                        &p_.f,
-                        &p_.P,
-                        &p_.T,
-                        &p_.c,
-                        &p_.c_visc,
-                        &p_.balsara,
-                        &p_.div_v,
-                        &p_.curl_v,
-                        &p_.dudt,
-                        &p_.vsig,
-                        &p_.drho_dt,
-                        &p_.rho_rate_prev,
-                        &p_.scratch_pf,
-                        &p_.scratch_inv_h,
-                        &p_.scratch_thread_sums,
-                        &scratch_})
-    bytes += v->capacity() * sizeof(double);
-  bytes += (p_.id.capacity() + order_.capacity() + scratch_id_.capacity()) * sizeof(std::int64_t);
+  const std::size_t bytes = spinodal::memory_bytes(p_) + scratch_.capacity() * sizeof(double) +
+                            (order_.capacity() + scratch_id_.capacity()) * sizeof(std::int64_t);
   return bytes + grid_.memory_bytes() + conduction_.memory_bytes();
 }
 

@@ -188,7 +188,7 @@ void Simulation::compute_state_distributed(double dt) {
   // which at N = 1e5, N_ngb = 250 in a demixed state meant 0.51 ghosts per particle.)
   m.margin = std::max(kMinMargin, std::min(m.margin, 1.0 + 2.0 * (growth - 1.0)));
   if (s.too_wide >= 0)
-    throw NumericalFailure(p_.id[s.too_wide], "h", p_.h[s.too_wide], time_,
+    throw NumericalFailure(p_.ids[s.too_wide], "h", p_.h[s.too_wide], time_,
                            "the smoothing length for n_ngb neighbours exceeds the box (the "
                            "whole box holds too few particles): use more particles or a "
                            "smaller n_ngb");
@@ -241,17 +241,17 @@ MpiStats Simulation::mpi_stats() const {
 
 std::vector<double> Simulation::gather(const std::string& field) const {
   // Rows of (id, value...) from every rank to rank 0, placed there by id.
-  // (field_ref only names the arrays; nothing is written through it here.)
-  const FieldRef f = const_cast<Simulation*>(this)->field_ref(field);
+  const auto f = find_field(p_, field);
   const Vec3Array* vec = f.vec;
-  const std::vector<double>* scalar = f.scalar;
-  if (!vec && !scalar) throw std::invalid_argument("gather: unknown field '" + field + "'");
+  const Scalars* scalar = f.scalar;
+  if ((!vec && !scalar) || (scalar && scalar->size() != p_.n))
+    throw std::invalid_argument("gather: no per-particle field '" + field + "' in use");
   if (!mpi_) throw std::logic_error("gather: a serial simulation has no ranks");
   const int width = vec ? 3 : 1;
   std::vector<double> rows;
   rows.reserve(p_.n * (width + 1));
   for (std::size_t i = 0; i < p_.n; ++i) {
-    rows.push_back(id_to_double(p_.id[i]));
+    rows.push_back(id_to_double(p_.ids[i]));
     if (vec) {
       rows.insert(rows.end(), {vec->x()[i], vec->y()[i], vec->z()[i]});
     } else {

@@ -51,13 +51,13 @@ void update_thermodynamics(Particles& p, const Params& params, const double* u, 
   const double rho = p.rho[bad];
   const double T = p.T[bad];
   if (!std::isfinite(rho))
-    throw NumericalFailure(p.id[bad], "rho", rho, time, "non-finite density");
+    throw NumericalFailure(p.ids[bad], "rho", rho, time, "non-finite density");
   if (!(rho < rho_max))
-    throw NumericalFailure(p.id[bad], "rho", rho, time,
+    throw NumericalFailure(p.ids[bad], "rho", rho, time,
                            "density reached the van der Waals limit 1/b");
   if (!std::isfinite(u[bad]))
-    throw NumericalFailure(p.id[bad], "u", u[bad], time, "non-finite internal energy");
-  throw NumericalFailure(p.id[bad], "T", T, time, "non-positive temperature");
+    throw NumericalFailure(p.ids[bad], "u", u[bad], time, "non-finite internal energy");
+  throw NumericalFailure(p.ids[bad], "T", T, time, "non-positive temperature");
 }
 
 }  // namespace spinodal

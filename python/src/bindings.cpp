@@ -46,19 +46,42 @@ CArray require_shape(const py::handle& obj, std::size_t n, std::size_t cols, con
   return a;
 }
 
-// A view of an engine buffer that keeps the Simulation alive.
-py::array scalar_view(Simulation& sim, std::vector<double>& v, py::handle owner) {
+// Zero-copy views of the engine's buffers that keep the Simulation alive.
+py::array view(spinodal::Scalars& v, py::handle owner) {
   return py::array(py::dtype::of<double>(), {static_cast<py::ssize_t>(v.size())},
                    {static_cast<py::ssize_t>(sizeof(double))}, v.data(), owner);
-  (void)sim;
 }
 
-py::array vector_view(spinodal::Vec3Array& a, py::handle owner) {
+py::array view(spinodal::Ids& v, py::handle owner) {
+  return py::array(py::dtype::of<std::int64_t>(), {static_cast<py::ssize_t>(v.size())},
+                   {static_cast<py::ssize_t>(sizeof(std::int64_t))}, v.data(), owner);
+}
+
+py::array view(spinodal::Vec3Array& a, py::handle owner) {
   const auto n = static_cast<py::ssize_t>(a.n);
   return py::array(
       py::dtype::of<double>(), {n, static_cast<py::ssize_t>(3)},
       {static_cast<py::ssize_t>(sizeof(double)), n * static_cast<py::ssize_t>(sizeof(double))},
       a.data.data(), owner);
+}
+
+// Components of a field of particle_fields.hpp (0: no such field).
+int components(const std::string& field) {
+  for (const spinodal::FieldInfo& f : spinodal::kParticleFields)
+    if (field == f.name) return f.components;
+  return 0;
+}
+
+const char* kind_name(spinodal::FieldKind kind) {
+  switch (kind) {
+    case spinodal::FieldKind::state:
+      return "state";
+    case spinodal::FieldKind::derived:
+      return "derived";
+    case spinodal::FieldKind::scratch:
+      break;
+  }
+  return "scratch";
 }
 
 // Runs `body` in chunks with the GIL released, checking for signals between chunks.
@@ -254,7 +277,7 @@ PYBIND11_MODULE(_engine, m) {
               all = s.gather(field);
             }
             if (s.rank() != 0) return py::none();
-            const bool vec = field == "pos" || field == "vel" || field == "acc";
+            const bool vec = components(field) == 3;
             const auto n = static_cast<py::ssize_t>(s.n_global());
             py::array_t<double> out =
                 vec ? py::array_t<double>({n, py::ssize_t{3}}) : py::array_t<double>({n});
@@ -267,7 +290,7 @@ PYBIND11_MODULE(_engine, m) {
       .def(
           "set_by_id",
           [](Simulation& s, const std::string& field, const py::handle& values) {
-            const bool vec = field == "pos" || field == "vel" || field == "acc";
+            const bool vec = components(field) == 3;
             const CArray a = require_shape(values, s.n_global(), vec ? 3 : 0, field.c_str());
             s.set_field_by_id(field, a.data());
           },
@@ -369,51 +392,42 @@ PYBIND11_MODULE(_engine, m) {
       .def("kinetic_energy", &Simulation::kinetic_energy)
       .def("internal_energy", &Simulation::internal_energy)
       .def("momentum", &Simulation::momentum)
-      .def("mean_temperature", &Simulation::mean_temperature)
-      .def_property_readonly("pos",
-                             [](py::object self) {
-                               return vector_view(self.cast<Simulation&>().particles().pos, self);
-                             })
-      .def_property_readonly("vel",
-                             [](py::object self) {
-                               return vector_view(self.cast<Simulation&>().particles().vel, self);
-                             })
-      .def_property_readonly("acc",
-                             [](py::object self) {
-                               return vector_view(self.cast<Simulation&>().particles().acc, self);
-                             })
-      .def_property_readonly("ids", [](py::object self) {
-        auto& v = self.cast<Simulation&>().particles().id;
-        return py::array(py::dtype::of<std::int64_t>(), {static_cast<py::ssize_t>(v.size())},
-                         {static_cast<py::ssize_t>(sizeof(std::int64_t))}, v.data(), self);
-      });
+      .def("mean_temperature", &Simulation::mean_temperature);
 
-  // Per-particle scalar arrays, as zero-copy views that keep the Simulation alive.
-  using Member = std::vector<double> spinodal::Particles::*;
-  const std::pair<const char*, Member> scalar_views[] = {
-      {"mass", &spinodal::Particles::mass},
-      {"u", &spinodal::Particles::u},
-      {"rho", &spinodal::Particles::rho},
-      {"h", &spinodal::Particles::h},
-      {"f", &spinodal::Particles::f},
-      {"P", &spinodal::Particles::P},
-      {"T", &spinodal::Particles::T},
-      {"c", &spinodal::Particles::c},
-      {"c_visc", &spinodal::Particles::c_visc},
-      {"balsara", &spinodal::Particles::balsara},
-      {"div_v", &spinodal::Particles::div_v},    // empty unless the Balsara switch is on
-      {"curl_v", &spinodal::Particles::curl_v},  // (|curl v|)
-      {"dudt", &spinodal::Particles::dudt},
-      {"vsig", &spinodal::Particles::vsig},
-      {"drho_dt", &spinodal::Particles::drho_dt},
-      {"rho_rate_prev", &spinodal::Particles::rho_rate_prev},
-  };
-  for (const auto& [name, member] : scalar_views) {
-    sim_class.def_property_readonly(name, [member](py::object self) {
-      auto& s = self.cast<Simulation&>();
-      return scalar_view(s, s.particles().*member, self);
-    });
-  }
+  // Every per-particle field of particle_fields.hpp but scratch, as a view of this rank's
+  // particles in the engine's internal (cell) order.
+#define SPINODAL_BIND_VIEW(type, member, kind, flags, initial, description)                      \
+  if (spinodal::FieldKind::kind != spinodal::FieldKind::scratch)                                 \
+    sim_class.def_property_readonly(                                                             \
+        #member,                                                                                 \
+        [](py::object self) { return view(self.cast<Simulation&>().particles().member, self); }, \
+        description);
+  SPINODAL_PARTICLE_FIELDS(SPINODAL_BIND_VIEW)
+#undef SPINODAL_BIND_VIEW
+
+  m.def(
+      "particle_fields",
+      []() {
+        py::list out;
+        for (const spinodal::FieldInfo& f : spinodal::kParticleFields) {
+          py::dict d;
+          d["name"] = f.name;
+          d["kind"] = kind_name(f.kind);
+          d["components"] = f.components;
+          d["saved"] = f.has(spinodal::kSaved);
+          d["fixed"] = f.has(spinodal::kFixed);
+          d["sorted"] = f.has(spinodal::kSorted);
+          d["migrates"] = f.has(spinodal::kMigrates);
+          d["on_demand"] = f.has(spinodal::kOnDemand);
+          d["description"] = f.description;
+          out.append(d);
+        }
+        return out;
+      },
+      "The engine's per-particle fields, declared once in particle_fields.hpp: name, kind "
+      "(state, derived, scratch), components, and whether each belongs to a saved state "
+      "(saved), never changes (fixed), follows the cell sort (sorted), travels between "
+      "ranks (migrates) or exists only while in use (on_demand).");
 
   m.def("finalize_mpi", &spinodal::finalize_mpi,
         "Finalize MPI if a distributed Simulation started it (registered with atexit).");

@@ -100,7 +100,7 @@ std::vector<double> by_id(const Simulation& s, const std::string& field) {
   const int width = vec ? 3 : 1;
   std::vector<double> out(p.n * width);
   for (std::size_t i = 0; i < p.n; ++i) {
-    const auto k = static_cast<std::size_t>(p.id[i]);
+    const auto k = static_cast<std::size_t>(p.ids[i]);
     if (vec) {
       const Vec3Array& a = field == "pos" ? p.pos : p.vel;
       out[3 * k] = a.x()[i];

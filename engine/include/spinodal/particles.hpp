@@ -1,4 +1,4 @@
-// Particle data as structure of arrays.
+// Particle data as structure of arrays, one array per field of particle_fields.hpp.
 //
 // Vectors are stored component-blocked in one buffer (x[0..N), y[0..N), z[0..N)) so that
 // each component is contiguous for the pair loops, and Python can still view the buffer
@@ -8,7 +8,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
+#include <type_traits>
 #include <vector>
+
+#include "spinodal/particle_fields.hpp"
 
 namespace spinodal {
 
@@ -29,32 +33,64 @@ struct Vec3Array {
 
 struct Particles {
   std::size_t n = 0;
-  // State integrated in time.
-  Vec3Array pos, vel;
-  std::vector<double> mass, u;
-  std::vector<std::int64_t> id;  // original index: arrays are kept in cell order
-  // Predicted state used during a step (kick-drift-kick).
-  Vec3Array vel_pred;
-  std::vector<double> u_pred;
-  // Derived by the density pass.
-  std::vector<double> h, rho, f, P, T, c;
-  // Sound speed of the viscosity (Params::viscosity_sound_speed) and the Balsara factor
-  // (1 when the switch is off; balsara.hpp).
-  std::vector<double> c_visc, balsara;
-  // div v and |curl v| from the density pass, for the Balsara switch only (else empty).
-  std::vector<double> div_v, curl_v;
-  // Derived by the force pass.
-  Vec3Array acc;
-  std::vector<double> dudt, vsig, drho_dt;
-  // (drho/dt)/rho of the step before, for the second-order h prediction (density.hpp).
-  std::vector<double> rho_rate_prev;
-  // Scratch of the force pass (f P / rho^2 and 1/h per particle), kept to avoid
-  // allocating every step.
-  std::vector<double> scratch_pf, scratch_inv_h;
-  // The force sums of every thread after the first (forces.cpp), six arrays of N each.
-  std::vector<double> scratch_thread_sums;
+#define SPINODAL_FIELD_MEMBER(type, member, kind, flags, initial, description) type member;
+  SPINODAL_PARTICLE_FIELDS(SPINODAL_FIELD_MEMBER)
+#undef SPINODAL_FIELD_MEMBER
 
+  // Every per-particle field sized for n particles, at its initial value.
   void resize(std::size_t n_particles);
 };
+
+// Calls f(info, array) for every field of p (Particles or const Particles), in the
+// order of particle_fields.hpp; `array` is a Vec3Array, Scalars or Ids.
+template <class P, class F>
+void for_each_field(P& p, F&& f) {
+#define SPINODAL_FIELD_VISIT(type, member, kind, flags, initial, description) \
+  f(FieldInfo{#member, FieldKind::kind, flags, initial, kComponents<type>, description}, p.member);
+  SPINODAL_PARTICLE_FIELDS(SPINODAL_FIELD_VISIT)
+#undef SPINODAL_FIELD_VISIT
+}
+
+template <class A>
+constexpr bool kIsVec3 = std::is_same_v<std::remove_const_t<A>, Vec3Array>;
+
+// A field of real values by name (Vec3Array or Scalars, not the ids or scratch), with its
+// entry of particle_fields.hpp; both pointers null for any other name.
+template <class P>
+auto find_field(P& p, const std::string& name) {
+  constexpr bool kConst = std::is_const_v<P>;
+  struct Ref {
+    FieldInfo info{};
+    std::conditional_t<kConst, const Vec3Array, Vec3Array>* vec = nullptr;
+    std::conditional_t<kConst, const Scalars, Scalars>* scalar = nullptr;
+  } ref;
+  for_each_field(p, [&](const FieldInfo& f, auto& a) {
+    if (!f.per_particle() || name != f.name) return;
+    using A = std::remove_const_t<std::remove_reference_t<decltype(a)>>;
+    if constexpr (kIsVec3<A>) {
+      ref.vec = &a;
+      ref.info = f;
+    } else if constexpr (std::is_same_v<A, Scalars>) {
+      ref.scalar = &a;
+      ref.info = f;
+    }
+  });
+  return ref;
+}
+
+// After the cell sort: new index k holds old particle order[k], for every kSorted field.
+// The copies go back into the same buffers (views stay valid).
+void permute_particles(Particles& p, const std::vector<std::int64_t>& order,
+                       std::vector<double>& scratch, std::vector<std::int64_t>& scratch_ids);
+
+// Keeps particles keep[0], keep[1], ... (in that order) and drops the others.
+void keep_particles(Particles& p, const std::vector<std::size_t>& keep);
+
+// Resizes to n particles, keeping the first min(n, p.n) as they are (new ones at the
+// fields' initial values).
+void resize_particles(Particles& p, std::size_t n);
+
+// Bytes held by every field's buffer.
+std::size_t memory_bytes(const Particles& p);
 
 }  // namespace spinodal

@@ -138,13 +138,6 @@ class Simulation {
   void reduce_max(double* values, int count) const;
 
  private:
-  // A particle array by its name in the bindings ("pos", "u", ...): one of the two is set,
-  // both null for an unknown name.
-  struct FieldRef {
-    Vec3Array* vec = nullptr;
-    std::vector<double>* scalar = nullptr;
-  };
-  FieldRef field_ref(const std::string& field);
   void check_forces_finite() const;  // NumericalFailure at the first non-finite a or du/dt
   struct Distributed;                // simulation_mpi.cpp
   void start_distributed();          // the initial partition; keeps this rank's particles
