@@ -16,10 +16,10 @@ target_link_libraries(spinodal_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
 # One run across MPI ranks (docs/mpi.md): the decomposition, halo and distributed step.
 if(SPINODAL_MPI)
   target_sources(spinodal_engine PRIVATE
-    src/domain.cpp
-    src/halo.cpp
-    src/particle_rows.cpp
-    src/simulation_mpi.cpp)
+    src/mpi/distributed.cpp
+    src/mpi/domain.cpp
+    src/mpi/halo.cpp
+    src/mpi/particle_rows.cpp)
   target_link_libraries(spinodal_engine PUBLIC MPI::MPI_CXX)
   target_compile_definitions(spinodal_engine PUBLIC SPINODAL_MPI)
 endif()

@@ -9,8 +9,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "spinodal/ghost_cells.hpp"
 #include "spinodal/kernel.hpp"
+#include "spinodal/mpi/ghost_cells.hpp"
 #include "spinodal/pair_select.hpp"
 #include "spinodal/thread_sums.hpp"
 
@@ -594,7 +594,7 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
 #pragma omp for schedule(dynamic, 4)
     for (int c = 0; c < n_cells; ++c) {
       const std::size_t begin = grid.cell_begin(c), end = grid.cell_end(c);
-      // A ghost (halo.hpp) is solved by its owner: never here.
+      // A ghost (mpi/halo.hpp) is solved by its owner: never here.
       auto converged = [&](std::size_t i) {
         if (ghost != nullptr && ghost[i]) return true;
         const double h = p.h[i], target = n_ngb * p.mass[i];

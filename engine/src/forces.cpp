@@ -6,8 +6,8 @@
 #include <cmath>
 #include <vector>
 
-#include "spinodal/ghost_cells.hpp"
 #include "spinodal/kernel.hpp"
+#include "spinodal/mpi/ghost_cells.hpp"
 #include "spinodal/pair_physics.hpp"
 #include "spinodal/pair_select.hpp"
 #include "spinodal/thread_sums.hpp"

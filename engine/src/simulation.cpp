@@ -433,7 +433,7 @@ TimeStepLimits Simulation::global_time_step(bool rkl2_before) const {
 }
 
 #ifndef SPINODAL_MPI
-// A serial build: the members of simulation_mpi.cpp that serial runs reach.
+// A serial build: the members of mpi/distributed.cpp that serial runs reach.
 struct Simulation::Distributed {};
 void Simulation::DistributedDeleter::operator()(Distributed* d) const { delete d; }
 Simulation::~Simulation() = default;

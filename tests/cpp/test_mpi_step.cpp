@@ -1,4 +1,4 @@
-// One run across MPI ranks (domain.hpp, halo.hpp) against the same run on one process:
+// One run across MPI ranks (mpi/domain.hpp, halo.hpp) against the same run on one process:
 // run under `mpirun -n R` (R = 1, 2, 3; ctest runs all three, oversubscribed). Every
 // scene takes 20 steps (the converging flow 40) both ways; positions, velocities, u, h and rho must
 // agree at round-off, and the distributed run must keep every particle, the masses and the total

@@ -43,7 +43,7 @@ int rkl2_stages(double dt, double dt_explicit);
 // The longest step s stages can take.
 double rkl2_max_step(double dt_explicit, int stages);
 
-// What RKL2 needs from the other ranks of a distributed run (simulation_mpi.cpp): the
+// What RKL2 needs from the other ranks of a distributed run (mpi/distributed.cpp): the
 // smallest h over all of them, so that every rank takes the same stages, and, before each
 // stage's rate, the stage values of the ghosts from their owners. A serial run has none.
 struct ConductionSync {

@@ -30,7 +30,7 @@ struct DensityStats {
 // With velocity_gradient, also fills p.div_v and p.curl_v (balsara.hpp) from p.vel_pred
 // at the final h: in the pair-symmetric pass, and again, from the Newton solve's
 // candidates, for the particles it moves.
-// `ghost` (optional, one flag per particle): copies of other ranks' particles (halo.hpp),
+// `ghost` (optional, one flag per particle): copies of other ranks' particles (mpi/halo.hpp),
 // which enter the sums of the others but whose own h and density come from their owner.
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
                              bool velocity_gradient = false, const unsigned char* ghost = nullptr);

@@ -18,7 +18,7 @@ namespace spinodal {
 // p.vsig (largest pair signal speed, for the Courant condition). Given `record`, conduction
 // is left out of du/dt and its pair coefficients are recorded there instead, for the RKL2
 // stages (conduction.hpp). `ghost` (optional, one flag per particle): copies of other
-// ranks' particles (halo.hpp), whose own sums are not needed; pairs of ghosts are skipped.
+// ranks' particles (mpi/halo.hpp), whose own sums are not needed; pairs of ghosts are skipped.
 void compute_forces(Particles& p, const CellGrid& grid, const Params& params,
                     ConductionPairs* record = nullptr, const unsigned char* ghost = nullptr);
 

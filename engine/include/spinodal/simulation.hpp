@@ -33,7 +33,7 @@ struct Timers {
   double forces = 0.0;
   double conduction = 0.0;  // RKL2 super-steps (conduction.hpp); 0 when in the force pass
   double other = 0.0;       // kicks, drift, thermostat, time step
-  // MPI (simulation_mpi.cpp): halo selection and exchanges, migration, reductions.
+  // MPI (mpi/distributed.cpp): halo selection and exchanges, migration, reductions.
   double communication = 0.0;
   // MPI: CPU seconds of the cell sort, density and force passes (not wall time).
   double compute_cpu = 0.0;
@@ -48,16 +48,16 @@ struct MpiStats {
   long halo_redone = 0;                 // halo exchanges redone because an h outgrew the margin
   double halo_selection_seconds = 0.0;  // choosing ghosts (in the communication time)
   long rebalances = 0;                  // repartitions of the cells
-  double halo_margin = 0.0;             // the present margin (halo.hpp)
+  double halo_margin = 0.0;             // the present margin (mpi/halo.hpp)
   double imbalance = 1.0;               // largest owned count over the mean, all ranks (last step)
-  double work_imbalance = 1.0;  // the same for the counted pair work (domain.hpp), last step
+  double work_imbalance = 1.0;  // the same for the counted pair work (mpi/domain.hpp), last step
 };
 
 class Simulation {
  public:
   // Arrays in row-major (N, 3) layout for vectors; positions are wrapped into the box.
   //
-  // distributed: one run across the ranks of MPI_COMM_WORLD (domain.hpp, halo.hpp; needs
+  // distributed: one run across the ranks of MPI_COMM_WORLD (mpi/domain.hpp, halo.hpp; needs
   // a build with SPINODAL_MPI). Every rank passes all n particles; each keeps those of
   // its domain, particles keep their index in these arrays as id, and everything by id
   // below takes arrays of all n. Conduction then runs in the force pass (RKL2's stages
@@ -139,7 +139,7 @@ class Simulation {
 
  private:
   void check_forces_finite() const;  // NumericalFailure at the first non-finite a or du/dt
-  struct Distributed;                // simulation_mpi.cpp
+  struct Distributed;                // mpi/distributed.cpp
   void start_distributed();          // the initial partition; keeps this rank's particles
   void compute_state_distributed(double dt);
   TimeStepLimits global_time_step(bool rkl2_before = true) const;

@@ -20,7 +20,7 @@ struct TimeStepLimits {
 };
 
 // The particles' own minima, before dt_max and the choice of conduction integrator
-// (across ranks, each rank's minima are reduced first: simulation_mpi.cpp).
+// (across ranks, each rank's minima are reduced first: mpi/distributed.cpp).
 struct ParticleLimits {
   double courant, acceleration, conduction_explicit, temperature;
 };

@@ -1,11 +1,11 @@
-#include "spinodal/domain.hpp"
+#include "spinodal/mpi/domain.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-#include "spinodal/mpi_exchange.hpp"
-#include "spinodal/particle_rows.hpp"
+#include "spinodal/mpi/exchange.hpp"
+#include "spinodal/mpi/particle_rows.hpp"
 
 namespace spinodal {
 

@@ -1,4 +1,4 @@
-// The rows of doubles in which particles travel between ranks (domain.hpp): every field
+// The rows of doubles in which particles travel between ranks (mpi/domain.hpp): every field
 // of particle_fields.hpp marked kMigrates, so a particle keeps all it had.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The halo of one rank's domain (domain.hpp): ghost copies of the other ranks' particles
+// The halo of one rank's domain (mpi/domain.hpp): ghost copies of the other ranks' particles
 // that can interact with a particle the rank owns, for the density and force passes.
 //
 // A pair (i, j) enters a pass when r_ij < max(h_i, h_j) (the force pass; the density
@@ -22,7 +22,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "spinodal/domain.hpp"
+#include "spinodal/mpi/domain.hpp"
 #include "spinodal/particles.hpp"
 
 namespace spinodal {

@@ -1,5 +1,5 @@
 // Point-to-point exchange of rows of doubles between all ranks (MPI_Alltoallv), the one
-// communication pattern the decomposition (domain.hpp) and the halo (halo.hpp) need:
+// communication pattern the decomposition (mpi/domain.hpp) and the halo (mpi/halo.hpp) need:
 // every rank sends a variable number of fixed-width rows to every other rank. Rows are
 // doubles only; particle ids travel as their bits (exact for any int64).
 #pragma once

@@ -3,14 +3,14 @@
 // reductions and the gather of fields to rank 0. Built only with SPINODAL_MPI.
 //
 // One distributed compute_state:
-//   wrap, rebalance if the ranks' work drifted apart, migrate (domain.hpp)
-//   halo exchange 1: ghosts with positions, v_pred, m, h, u_pred (halo.hpp)
+//   wrap, rebalance if the ranks' work drifted apart, migrate (mpi/domain.hpp)
+//   halo exchange 1: ghosts with positions, v_pred, m, h, u_pred (mpi/halo.hpp)
 //   cell sort of own particles + ghosts, density pass for the own particles
 //   if an h grew past the halo margin anywhere: widen the margin, redo from exchange 1
 //   halo exchange 2: h, rho, f, div v, curl v of the ghosts
 //   equation of state for all, force pass (pairs with ghosts counted for the own side;
 //   what the pass adds to ghosts is dropped with them)
-//   the work of the own particles recorded for the next repartition (domain.hpp)
+//   the work of the own particles recorded for the next repartition (mpi/domain.hpp)
 //   RKL2 conduction, if this step takes it: each stage exchanges the ghosts' values
 //   ghosts removed.
 #include <mpi.h>
@@ -21,12 +21,12 @@
 #include <ctime>
 #include <stdexcept>
 
-#include "spinodal/domain.hpp"
 #include "spinodal/errors.hpp"
 #include "spinodal/forces.hpp"
-#include "spinodal/halo.hpp"
-#include "spinodal/mpi_exchange.hpp"
-#include "spinodal/particle_rows.hpp"
+#include "spinodal/mpi/domain.hpp"
+#include "spinodal/mpi/exchange.hpp"
+#include "spinodal/mpi/halo.hpp"
+#include "spinodal/mpi/particle_rows.hpp"
 #include "spinodal/simulation.hpp"
 #include "spinodal/thermodynamics.hpp"
 
@@ -209,7 +209,7 @@ void Simulation::compute_state_distributed(double dt) {
                  halo.ghost_flags().data());
   timers_.compute_cpu += cpu_seconds() - cpu0;
   timers_.forces += seconds_since(t0);
-  // The weights of the next repartition (domain.hpp).
+  // The weights of the next repartition (mpi/domain.hpp).
   t0 = Clock::now();
   d.record_work(p_, grid_, halo.ghost_flags().data());
   timers_.neighbour_search += seconds_since(t0);

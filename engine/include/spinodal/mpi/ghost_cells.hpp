@@ -1,5 +1,5 @@
 // Which pairs the pair passes must visit when a rank's neighbour grid also holds ghosts
-// (halo.hpp): a pair between two ghosts gives only to ghosts, whose sums are discarded,
+// (mpi/halo.hpp): a pair between two ghosts gives only to ghosts, whose sums are discarded,
 // and a halo holds many such pairs. A cell's pairs matter only if the cell or one of its
 // pair cells holds a particle the rank owns; a cell of ghosts only needs its pairs with
 // own particles (its own particles stay in its buffer, first, as the loops expect).

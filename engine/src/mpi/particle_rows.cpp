@@ -1,6 +1,6 @@
-#include "spinodal/particle_rows.hpp"
+#include "spinodal/mpi/particle_rows.hpp"
 
-#include "spinodal/mpi_exchange.hpp"
+#include "spinodal/mpi/exchange.hpp"
 
 namespace spinodal {
 

@@ -1,11 +1,11 @@
-#include "spinodal/halo.hpp"
+#include "spinodal/mpi/halo.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
-#include "spinodal/mpi_exchange.hpp"
-#include "spinodal/particle_rows.hpp"
+#include "spinodal/mpi/exchange.hpp"
+#include "spinodal/mpi/particle_rows.hpp"
 
 namespace spinodal {
 
