@@ -128,5 +128,5 @@ CASE = Case(
     add_arguments=add_arguments,
     run=run,
     params=("ab_case", "case_args", "rounds", "engines"),
-    columns=("ab_case",),
+    columns=("summary",),
 )

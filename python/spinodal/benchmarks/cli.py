@@ -87,9 +87,20 @@ def _table(args: argparse.Namespace) -> int:
         raise ValueError(f"case: must be one of {sorted(CASES)} (got {args.case!r})")
     case = CASES[args.case]
     records = read_records(args.records or default_records_dir(), args.case)
+    for condition in args.where:
+        key, sep, value = condition.partition("=")
+        if not sep:
+            raise ValueError(f"where: {condition!r} is not KEY=VALUE")
+        records = [r for r in records if _field(r, key) == value]
     columns = args.columns.split(",") if args.columns else list(case.columns)
     print(markdown_table(records, columns))
     return 0
+
+
+def _field(record: dict, key: str) -> str:
+    """A record's parameter or host field ``key`` as text (JSON for lists)."""
+    value = record.get("params", {}).get(key, record.get(key))
+    return value if isinstance(value, str) else json.dumps(value)
 
 
 def _model(args: argparse.Namespace) -> int:
@@ -118,6 +129,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("case", help=f"one of {', '.join(CASES)}")
     t.add_argument("--records", type=Path, default=None, help="the records' directory")
     t.add_argument("--columns", default=None, help="result fields to show (comma-separated)")
+    t.add_argument(
+        "--where",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="only the records whose parameter or host field KEY is VALUE (e.g. state=demixed, "
+        "cpu='AMD EPYC'); repeatable",
+    )
     t.set_defaults(func=_table)
     m = cases.add_parser("model", help="the scaling model of one run across MPI ranks")
     m.add_argument("--ngb", type=int, default=250, help="neighbour number (default 250)")
