@@ -16,12 +16,15 @@ target_link_libraries(spinodal_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
 # One run across MPI ranks (docs/mpi.md): the decomposition, halo and distributed step.
 if(SPINODAL_MPI)
   target_sources(spinodal_engine PRIVATE
+    src/mpi/communicator.cpp
     src/mpi/distributed.cpp
     src/mpi/domain.cpp
     src/mpi/halo.cpp
     src/mpi/particle_rows.cpp)
   target_link_libraries(spinodal_engine PUBLIC MPI::MPI_CXX)
   target_compile_definitions(spinodal_engine PUBLIC SPINODAL_MPI)
+else()
+  target_sources(spinodal_engine PRIVATE src/no_mpi.cpp)
 endif()
 
 # -fno-math-errno and -fno-trapping-math let GCC vectorise the branch-free pair loops: a

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <stdexcept>
 #include <string>
 
@@ -25,6 +26,34 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
+
+// CPU seconds of this process: the work of the passes, whatever else shares the cores
+// (wall time on a busy machine is not).
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Wall time of the parts of a step, without what their collectives took (counted apart,
+// as communication): lap(timer) adds the time since the last lap to `timer`.
+class Stopwatch {
+ public:
+  explicit Stopwatch(const Timers& timers) : timers_(timers) { restart(); }
+  void lap(double& timer) {
+    timer += seconds_since(t0_) - (timers_.communication - comm0_);
+    restart();
+  }
+  void restart() {
+    t0_ = Clock::now();
+    comm0_ = timers_.communication;
+  }
+
+ private:
+  const Timers& timers_;
+  Clock::time_point t0_;
+  double comm0_ = 0.0;
+};
 
 using ArrayMap = Eigen::Map<const Eigen::ArrayXd>;
 
@@ -81,9 +110,12 @@ Simulation::Simulation(std::size_t n, const double* pos, const double* vel, cons
     if (!(mass[i] > 0.0)) throw std::invalid_argument("mass: every particle mass must be > 0");
     total_mass += mass[i];
   }
+  distributed_ = distributed;
   if (distributed) {
     wrap_positions();
-    start_distributed();
+    decomposition_ = make_distributed(p_, box_, params_, timers_);
+  } else {
+    decomposition_ = std::make_unique<Decomposition>();
   }
   // First guess of h from the mean density; the density pass solves it exactly.
   const double mean_rho = total_mass / (box[0] * box[1] * box[2]);
@@ -114,26 +146,24 @@ void Simulation::wrap_positions() {
 
 void Simulation::sort_into_cells() {
   const double volume = box_[0] * box_[1] * box_[2];
-  // Across ranks, the cells of the serial run (from all particles): domain.hpp cuts those.
-  const double n_cells_from = static_cast<double>(mpi_ ? n_global_ : p_.n);
+  // Across ranks, the cells of the serial run (from all particles): mpi/domain.hpp cuts those.
+  const double n_cells_from = static_cast<double>(n_global_);
   const double cell_edge = std::cbrt(params_.cell_particles * volume / n_cells_from);
   grid_.build(p_.pos.x(), p_.pos.y(), p_.pos.z(), p_.n, box_, cell_edge, order_);
   permute_particles(p_, order_, scratch_, scratch_id_);
 }
 
 void Simulation::compute_state(double dt) {
-  if (mpi_) return compute_state_distributed(dt);
-  auto t0 = Clock::now();
+  Decomposition& d = *decomposition_;
+  Stopwatch watch(timers_);
   if (!density_valid_) {
     wrap_positions();
-    sort_into_cells();
-    grid_.update_cell_hmax(p_.h.data());
-    timers_.neighbour_search += seconds_since(t0);
-    t0 = Clock::now();
+    d.distribute(p_);
+    watch.lap(timers_.neighbour_search);
     const bool velocity_gradient =
         params_.balsara && params_.physics.momentum && params_.physics.viscosity;
-    const DensityStats s =
-        compute_density(p_, grid_, params_.n_ngb, params_.h_tolerance, velocity_gradient);
+    const DensityStats s = neighbours_and_density(velocity_gradient);
+    watch.restart();
     if (s.too_wide >= 0)
       throw NumericalFailure(p_.ids[s.too_wide], "h", p_.h[s.too_wide], time_,
                              "the smoothing length for n_ngb neighbours exceeds the box (the "
@@ -141,18 +171,52 @@ void Simulation::compute_state(double dt) {
                              "smaller n_ngb");
     density_stats_.newton_iterations += s.newton_iterations;
     density_stats_.wide_searches += s.wide_searches;
+    d.after_density(p_, velocity_gradient);
     grid_.update_cell_hmax(p_.h.data());
-    // Frozen particles keep their density: one density pass serves the whole run.
-    density_valid_ = !params_.physics.momentum;
+    // Frozen particles keep their density: one density pass serves the whole run (on one
+    // process: across ranks the ghosts are gone after every pass).
+    density_valid_ = !params_.physics.momentum && !distributed_;
   }
   update_thermodynamics(p_, params_, p_.u_pred.data(), time_);
-  timers_.density += seconds_since(t0);
-  t0 = Clock::now();
-  // RKL2 steps: the force pass records the conduction pairs instead (conduction.hpp).
-  compute_forces(p_, grid_, params_, limits_.rkl2 ? &conduction_.pairs() : nullptr);
-  check_forces_finite();
-  timers_.forces += seconds_since(t0);
+  watch.lap(timers_.density);
+  const double cpu0 = cpu_seconds();
+  // RKL2 steps: the force pass records the conduction pairs instead (conduction.hpp),
+  // those with ghosts included.
+  compute_forces(p_, grid_, params_, limits_.rkl2 ? &conduction_.pairs() : nullptr,
+                 d.ghost_flags());
+  timers_.compute_cpu += cpu_seconds() - cpu0;
+  watch.lap(timers_.forces);
+  d.after_forces(p_, grid_);
+  watch.lap(timers_.neighbour_search);
+  // The RKL2 stages exchange the ghosts' values, so they run before the ghosts go.
   if (dt > 0.0 && limits_.rkl2) add_conduction_rate(dt);
+  watch.restart();
+  d.drop_ghosts(p_);
+  check_forces_finite();
+  watch.lap(timers_.forces);
+}
+
+// The neighbour search and the density pass (eqs. 5, 7) of this rank's particles, with
+// the ghosts of the others; redone with a wider halo while an h outgrows it.
+DensityStats Simulation::neighbours_and_density(bool velocity_gradient) {
+  Decomposition& d = *decomposition_;
+  for (;;) {
+    Stopwatch watch(timers_);
+    d.add_ghosts(p_);
+    double cpu0 = cpu_seconds();
+    sort_into_cells();
+    timers_.compute_cpu += cpu_seconds() - cpu0;
+    d.reorder(order_);
+    grid_.update_cell_hmax(p_.h.data());
+    watch.lap(timers_.neighbour_search);
+    d.before_density(p_);
+    cpu0 = cpu_seconds();
+    const DensityStats s = compute_density(p_, grid_, params_.n_ngb, params_.h_tolerance,
+                                           velocity_gradient, d.ghost_flags());
+    timers_.compute_cpu += cpu_seconds() - cpu0;
+    watch.lap(timers_.density);
+    if (d.density_complete(p_)) return s;
+  }
 }
 
 void Simulation::check_forces_finite() const {
@@ -170,8 +234,9 @@ void Simulation::add_conduction_rate(double dt) {
   conduction_du_.resize(p_.n);
   // The hydrodynamic du/dt of this force pass is the source (conduction.hpp).
   const double comm0 = timers_.communication;
-  conduction_stages_ = conduction_.increment(p_, params_, dt, p_.u.data(), p_.dudt.data(),
-                                             conduction_du_.data(), conduction_sync_);
+  conduction_stages_ =
+      conduction_.increment(p_, params_, dt, p_.u.data(), p_.dudt.data(), conduction_du_.data(),
+                            decomposition_->conduction_sync());
   conduction_stages_total_ += conduction_stages_;
   if (conduction_stages_ > 0) {
     const double inv_dt = 1.0 / dt;
@@ -232,10 +297,7 @@ void Simulation::step() {
   for (std::size_t i = 0; i < n; ++i) p_.u[i] += half * p_.dudt[i];
   if (params_.thermostat != ThermostatKind::none) {
     const double before = internal_energy();
-    if (mpi_)
-      distributed_thermostat(dt);
-    else
-      apply_thermostat(p_, params_, dt);
+    apply_thermostat(p_, params_, dt, mean_temperature());
     bath_energy_ += internal_energy() - before;
   }
   refresh_derived();
@@ -260,15 +322,35 @@ long Simulation::advance_to(double t_end, double max_wall_seconds) {
     step();
     ++taken;
     // Across ranks every rank must take the same steps: the slowest clock decides.
-    if (any_rank(seconds_since(start) > max_wall_seconds)) break;
+    if (comm().any(seconds_since(start) > max_wall_seconds)) break;
   }
   return taken;
 }
 
-bool Simulation::any_rank(bool flag) const {
-  double v = flag ? 1.0 : 0.0;
-  reduce_sum(&v, 1);
-  return v > 0.0;
+std::vector<double> Simulation::gather(const std::string& field) const {
+  const auto f = find_field(p_, field);
+  if ((!f.vec && !f.scalar) || (f.scalar && f.scalar->size() != p_.n))
+    throw std::invalid_argument("gather: no per-particle field '" + field + "' in use");
+  // Rows of (id, value...) from every rank to rank 0, placed there by id.
+  const int width = f.info.components;
+  std::vector<double> rows;
+  rows.reserve(p_.n * (width + 1));
+  for (std::size_t i = 0; i < p_.n; ++i) {
+    rows.push_back(static_cast<double>(p_.ids[i]));  // exact below 2^53
+    if (f.vec)
+      rows.insert(rows.end(), {f.vec->x()[i], f.vec->y()[i], f.vec->z()[i]});
+    else
+      rows.push_back((*f.scalar)[i]);
+  }
+  const std::vector<double> all = comm().gather(std::move(rows));
+  std::vector<double> out;
+  if (comm().rank() != 0) return out;
+  out.assign(n_global_ * width, 0.0);
+  for (std::size_t k = 0; k < all.size(); k += width + 1) {
+    const auto id = static_cast<std::size_t>(all[k]);
+    for (int c = 0; c < width; ++c) out[id * width + c] = all[k + 1 + c];
+  }
+  return out;
 }
 
 void Simulation::set_field_by_id(const std::string& field, const double* values) {
@@ -381,14 +463,14 @@ double Simulation::kinetic_energy() const {
   const auto n = static_cast<Eigen::Index>(p_.n);
   const ArrayMap m(p_.mass.data(), n), vx(p_.vel.x(), n), vy(p_.vel.y(), n), vz(p_.vel.z(), n);
   double e = 0.5 * (m * (vx.square() + vy.square() + vz.square())).sum();
-  reduce_sum(&e, 1);
+  comm().reduce(&e, 1, Reduction::sum);
   return e;
 }
 
 double Simulation::internal_energy() const {
   const auto n = static_cast<Eigen::Index>(p_.n);
   double e = (ArrayMap(p_.mass.data(), n) * ArrayMap(p_.u.data(), n)).sum();
-  reduce_sum(&e, 1);
+  comm().reduce(&e, 1, Reduction::sum);
   return e;
 }
 
@@ -398,28 +480,14 @@ std::array<double, 3> Simulation::momentum() const {
   std::array<double, 3> P = {(m * ArrayMap(p_.vel.x(), n)).sum(),
                              (m * ArrayMap(p_.vel.y(), n)).sum(),
                              (m * ArrayMap(p_.vel.z(), n)).sum()};
-  reduce_sum(P.data(), 3);
+  comm().reduce(P.data(), 3, Reduction::sum);
   return P;
 }
 
 double Simulation::mean_temperature() const {
-  if (!mpi_) return spinodal::mean_temperature(p_, params_.eos);
-  double sum = 0.0;
-  for (std::size_t i = 0; i < p_.n; ++i) sum += params_.eos.temperature(p_.rho[i], p_.u[i]);
-  reduce_sum(&sum, 1);
+  double sum = temperature_sum(p_, params_.eos);
+  comm().reduce(&sum, 1, Reduction::sum);
   return sum / static_cast<double>(n_global_);
-}
-
-void Simulation::distributed_thermostat(double dt) {
-  // apply_thermostat (thermostat.cpp) with the mean over every rank's particles.
-  const VdwEos& eos = params_.eos;
-  const double T_bar = mean_temperature();
-  const double T_new = (params_.thermostat == ThermostatKind::scaling)
-                           ? params_.T0
-                           : (T_bar - params_.T0) * std::exp(-dt / params_.tau) + params_.T0;
-  const double factor = T_new / T_bar;
-  for (std::size_t i = 0; i < p_.n; ++i)
-    p_.u[i] = eos.internal_energy(p_.rho[i], eos.temperature(p_.rho[i], p_.u[i]) * factor);
 }
 
 TimeStepLimits Simulation::global_time_step(bool rkl2_before) const {
@@ -427,32 +495,10 @@ TimeStepLimits Simulation::global_time_step(bool rkl2_before) const {
   // Across ranks, every limit is the minimum over all ranks, and so is the RKL2 choice
   // made from them: every rank takes the same step, with the same stages.
   double v[4] = {m.courant, m.acceleration, m.conduction_explicit, m.temperature};
-  reduce_min(v, 4);
+  comm().reduce(v, 4, Reduction::min);
   m = {v[0], v[1], v[2], v[3]};
   return combine_limits(m, params_, rkl2_before);
 }
-
-#ifndef SPINODAL_MPI
-// A serial build: the members of mpi/distributed.cpp that serial runs reach.
-struct Simulation::Distributed {};
-void Simulation::DistributedDeleter::operator()(Distributed* d) const { delete d; }
-Simulation::~Simulation() = default;
-void Simulation::start_distributed() {
-  throw std::invalid_argument("this engine was built without MPI (SPINODAL_MPI=OFF)");
-}
-void Simulation::compute_state_distributed(double) {}
-void Simulation::reduce_sum(double*, int) const {}
-void Simulation::reduce_min(double*, int) const {}
-void Simulation::reduce_max(double*, int) const {}
-void finalize_mpi() {}
-void abort_mpi(int) {}
-int Simulation::ranks() const { return 1; }
-int Simulation::rank() const { return 0; }
-MpiStats Simulation::mpi_stats() const { return {}; }
-std::vector<double> Simulation::gather(const std::string&) const {
-  throw std::logic_error("gather: a serial engine has no ranks");
-}
-#endif
 
 #ifndef SPINODAL_COMPILER
 #define SPINODAL_COMPILER "unknown"

@@ -4,17 +4,16 @@
 
 namespace spinodal {
 
-double mean_temperature(const Particles& p, const VdwEos& eos) {
+double temperature_sum(const Particles& p, const VdwEos& eos) {
   // Serial sum: the same order on every run, so restarts reproduce to the bit.
   double sum = 0.0;
   for (std::size_t i = 0; i < p.n; ++i) sum += eos.temperature(p.rho[i], p.u[i]);
-  return sum / static_cast<double>(p.n);
+  return sum;
 }
 
-double apply_thermostat(Particles& p, const Params& params, double dt) {
+double apply_thermostat(Particles& p, const Params& params, double dt, double T_bar) {
   if (params.thermostat == ThermostatKind::none) return 1.0;
   const VdwEos& eos = params.eos;
-  const double T_bar = mean_temperature(p, eos);
   const double T_new = (params.thermostat == ThermostatKind::scaling)
                            ? params.T0
                            : (T_bar - params.T0) * std::exp(-dt / params.tau) + params.T0;

@@ -264,8 +264,8 @@ PYBIND11_MODULE(_engine, m) {
           },
           "Set T of every particle (a number, or an array in initial-condition order).")
       .def_property_readonly("distributed", &Simulation::distributed)
-      .def_property_readonly("ranks", &Simulation::ranks)
-      .def_property_readonly("rank", &Simulation::rank)
+      .def_property_readonly("ranks", [](const Simulation& s) { return s.comm().size(); })
+      .def_property_readonly("rank", [](const Simulation& s) { return s.comm().rank(); })
       .def_property_readonly("n_global", &Simulation::n_global,
                              "Particles of all ranks (n: this rank's)")
       .def(
@@ -276,7 +276,7 @@ PYBIND11_MODULE(_engine, m) {
               py::gil_scoped_release release;
               all = s.gather(field);
             }
-            if (s.rank() != 0) return py::none();
+            if (s.comm().rank() != 0) return py::none();
             const bool vec = components(field) == 3;
             const auto n = static_cast<py::ssize_t>(s.n_global());
             py::array_t<double> out =
@@ -302,11 +302,11 @@ PYBIND11_MODULE(_engine, m) {
           [](const Simulation& s, std::vector<double> values, const std::string& op) {
             const int n = static_cast<int>(values.size());
             if (op == "sum")
-              s.reduce_sum(values.data(), n);
+              s.comm().reduce(values.data(), n, spinodal::Reduction::sum);
             else if (op == "min")
-              s.reduce_min(values.data(), n);
+              s.comm().reduce(values.data(), n, spinodal::Reduction::min);
             else if (op == "max")
-              s.reduce_max(values.data(), n);
+              s.comm().reduce(values.data(), n, spinodal::Reduction::max);
             else
               throw py::value_error("allreduce: op must be sum, min or max");
             return values;
@@ -314,11 +314,11 @@ PYBIND11_MODULE(_engine, m) {
           py::arg("values"), py::arg("op"),
           "Sum, min or max of a list of numbers over the ranks (collective).")
       .def(
-          "any_rank", [](const Simulation& s, bool flag) { return s.any_rank(flag); },
+          "any_rank", [](const Simulation& s, bool flag) { return s.comm().any(flag); },
           py::arg("flag"), "True when flag is true on any rank (collective).")
       .def_property_readonly("mpi_stats",
                              [](const Simulation& s) {
-                               const MpiStats m = s.mpi_stats();
+                               const MpiStats m = s.decomposition().stats();
                                py::dict d;
                                d["ranks"] = m.ranks;
                                d["rank"] = m.rank;

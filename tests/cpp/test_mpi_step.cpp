@@ -129,7 +129,7 @@ void run_scene(const Scene& sc, int steps, double tol, bool expect_empty = false
   const auto P1 = dist.momentum();
   long n_local = static_cast<long>(dist.particles().n), n_total = 0;
   MPI_Allreduce(&n_local, &n_total, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
-  const MpiStats st = dist.mpi_stats();
+  const MpiStats st = dist.decomposition().stats();
   long counts[3] = {st.migrated, st.ghosts, st.halo_redone};
   MPI_Allreduce(MPI_IN_PLACE, counts, 3, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
   const long migrated = counts[0], ghosts = counts[1], redone = counts[2];

@@ -9,6 +9,8 @@
 //   (RKL2: du/dt += conduction's change over dt from u, at the new positions; conduction.hpp)
 //   v += a dt/2, u += du/dt dt/2                 (kick)
 //   thermostat (eqs. 14-16), next dt
+// Across MPI ranks the same step, with the hooks of decomposition.hpp around the
+// neighbour search and the passes (mpi/distributed.cpp) and the reductions global.
 #pragma once
 
 #include <array>
@@ -19,54 +21,27 @@
 
 #include "spinodal/cell_grid.hpp"
 #include "spinodal/conduction.hpp"
+#include "spinodal/decomposition.hpp"
 #include "spinodal/density.hpp"
 #include "spinodal/params.hpp"
 #include "spinodal/particles.hpp"
+#include "spinodal/timers.hpp"
 #include "spinodal/timestep.hpp"
 
 namespace spinodal {
-
-// Wall-clock seconds spent in each part of the steps so far.
-struct Timers {
-  double neighbour_search = 0.0;  // cell build and reordering
-  double density = 0.0;           // smoothing lengths, density, grad-h, equation of state
-  double forces = 0.0;
-  double conduction = 0.0;  // RKL2 super-steps (conduction.hpp); 0 when in the force pass
-  double other = 0.0;       // kicks, drift, thermostat, time step
-  // MPI (mpi/distributed.cpp): halo selection and exchanges, migration, reductions.
-  double communication = 0.0;
-  // MPI: CPU seconds of the cell sort, density and force passes (not wall time).
-  double compute_cpu = 0.0;
-};
-
-// Counters of a run across MPI ranks (this rank's, unless said otherwise).
-struct MpiStats {
-  int ranks = 1, rank = 0;
-  long ghosts = 0;                      // ghosts received, summed over steps
-  long halo_doubles = 0;                // doubles sent in halo exchanges, summed over steps
-  long migrated = 0;                    // particles that left this rank
-  long halo_redone = 0;                 // halo exchanges redone because an h outgrew the margin
-  double halo_selection_seconds = 0.0;  // choosing ghosts (in the communication time)
-  long rebalances = 0;                  // repartitions of the cells
-  double halo_margin = 0.0;             // the present margin (mpi/halo.hpp)
-  double imbalance = 1.0;               // largest owned count over the mean, all ranks (last step)
-  double work_imbalance = 1.0;  // the same for the counted pair work (mpi/domain.hpp), last step
-};
 
 class Simulation {
  public:
   // Arrays in row-major (N, 3) layout for vectors; positions are wrapped into the box.
   //
-  // distributed: one run across the ranks of MPI_COMM_WORLD (mpi/domain.hpp, halo.hpp; needs
-  // a build with SPINODAL_MPI). Every rank passes all n particles; each keeps those of
-  // its domain, particles keep their index in these arrays as id, and everything by id
-  // below takes arrays of all n. Conduction then runs in the force pass (RKL2's stages
-  // would need a halo exchange each). Reductions (energies, momentum, mean T, the step)
-  // are global; particles() holds this rank's particles only.
+  // distributed: one run across the ranks of MPI_COMM_WORLD (decomposition.hpp, mpi/;
+  // needs a build with SPINODAL_MPI). Every rank passes all n particles; each keeps those
+  // of its domain, particles keep their index in these arrays as id, and everything by id
+  // below takes arrays of all n. Reductions (energies, momentum, mean T, the step, RKL2's
+  // stages) are global; particles() holds this rank's particles only.
   Simulation(std::size_t n, const double* pos, const double* vel, const double* mass,
              const double* u, const std::array<double, 3>& box, const Params& params,
              bool distributed = false);
-  ~Simulation();
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
 
@@ -116,35 +91,25 @@ class Simulation {
   std::array<double, 3> momentum() const;
   double mean_temperature() const;
 
-  // MPI: ranks of the run (1 when serial), this rank, the particles of all ranks.
-  bool distributed() const { return mpi_ != nullptr; }
-  int ranks() const;
-  int rank() const;
+  // One run across MPI ranks or not, and the particles of all ranks.
+  bool distributed() const { return distributed_; }
   std::size_t n_global() const { return n_global_; }
-  MpiStats mpi_stats() const;
-  // A per-particle field of every rank, on rank 0 in id order (n_global * width values,
-  // vectors as (n, 3) rows); empty on the other ranks. Collective. Fields: pos, vel, acc,
-  // mass, u, h, rho, T, P, c, f, dudt, vsig, drho_dt, rho_rate_prev.
+  // The ranks of the run (one process when serial): its collectives and counters.
+  const Decomposition& decomposition() const { return *decomposition_; }
+  const Communicator& comm() const { return decomposition_->comm(); }
+  // A real per-particle field in use (particle_fields.hpp) of every rank, on rank 0 in id
+  // order (n_global * components values, vectors as (n, 3) rows); empty on the other
+  // ranks. Collective.
   std::vector<double> gather(const std::string& field) const;
-  // Sets a state field of this rank's particles from an array of all n_global in id order
-  // (pos, vel, acc, u, h, rho, f, P, T, c, dudt, vsig, drho_dt, rho_rate_prev): a saved state
-  // resumed on any number of ranks, followed by restore().
+  // Sets a field of the saved state (particle_fields.hpp: kSaved, not kFixed) of this
+  // rank's particles from an array of all n_global in id order: a saved state resumed on
+  // any number of ranks, followed by restore().
   void set_field_by_id(const std::string& field, const double* values);
-  // True when `flag` is true on any rank (collective; the flag itself when serial).
-  bool any_rank(bool flag) const;
-  // In-place sum, min or max over the ranks (collective; no-ops when serial).
-  void reduce_sum(double* values, int count) const;
-  void reduce_min(double* values, int count) const;
-  void reduce_max(double* values, int count) const;
 
  private:
   void check_forces_finite() const;  // NumericalFailure at the first non-finite a or du/dt
-  struct Distributed;                // mpi/distributed.cpp
-  void start_distributed();          // the initial partition; keeps this rank's particles
-  void compute_state_distributed(double dt);
   TimeStepLimits global_time_step(bool rkl2_before = true) const;
-  void distributed_thermostat(double dt);
-
+  DensityStats neighbours_and_density(bool velocity_gradient);
   void wrap_positions();
   void sort_into_cells();
   // Neighbour search + density + EOS + forces at the predicted state; with RKL2, the
@@ -176,18 +141,9 @@ class Simulation {
   std::vector<double> scratch_;
   std::vector<std::int64_t> scratch_id_;
   std::size_t n_global_ = 0;
-  struct DistributedDeleter {
-    void operator()(Distributed* d) const;  // where Distributed is complete
-  };
-  std::unique_ptr<Distributed, DistributedDeleter> mpi_;
-  const ConductionSync* conduction_sync_ = nullptr;  // across ranks: RKL2's exchanges
+  bool distributed_ = false;
+  std::unique_ptr<Decomposition> decomposition_;
 };
-
-// MPI, if this process started it (a distributed Simulation does): finalize at a clean
-// exit; abort the whole job when one rank fails (the others would wait for it forever).
-// No-ops without SPINODAL_MPI or when MPI was never started.
-void finalize_mpi();
-void abort_mpi(int code);
 
 // Compiler and flags the engine was built with (for provenance and benchmarks).
 const char* build_compiler();

@@ -11,9 +11,11 @@
 
 namespace spinodal {
 
-double mean_temperature(const Particles& p, const VdwEos& eos);
+// The sum of the particles' temperatures (eq. 13), for T_bar.
+double temperature_sum(const Particles& p, const VdwEos& eos);
 
-// Returns the factor applied to the temperatures (1 for PT).
-double apply_thermostat(Particles& p, const Params& params, double dt);
+// With T_bar the mean temperature of every particle of the run (of all ranks). Returns
+// the factor applied to the temperatures (1 for PT).
+double apply_thermostat(Particles& p, const Params& params, double dt, double T_bar);
 
 }  // namespace spinodal
