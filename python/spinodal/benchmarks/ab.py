@@ -20,12 +20,6 @@ from spinodal.benchmarks.engines import Engine, find_engine, run_case
 from spinodal.benchmarks.records import flatten
 
 
-def _cases() -> dict[str, Case]:
-    from spinodal.benchmarks.cli import CASES
-
-    return {name: case for name, case in CASES.items() if name != "ab"}
-
-
 def generic_summary(
     labels: Sequence[str], runs: Sequence[Sequence[Result]], columns: Sequence[str]
 ) -> Result:
@@ -106,7 +100,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> Result:
-    cases = _cases()
+    # The other cases, as the command line registered them (bench_cases).
+    cases = {name: case for name, case in args.bench_cases.items() if name != "ab"}
     if args.ab_case not in cases:
         raise ValueError(f"case: must be one of {sorted(cases)} (got {args.ab_case!r})")
     case = cases[args.ab_case]

@@ -124,7 +124,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         p = cases.add_parser(case.name, help=case.help, description=case.help)
         case.add_arguments(p)
         _record_options(p)
-        p.set_defaults(func=lambda args, case=case: measure(case, args))
+        p.set_defaults(func=lambda args, case=case: measure(case, args), bench_cases=CASES)
     t = cases.add_parser("table", help="print a case's records as a Markdown table")
     t.add_argument("case", help=f"one of {', '.join(CASES)}")
     t.add_argument("--records", type=Path, default=None, help="the records' directory")
