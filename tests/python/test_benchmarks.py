@@ -17,6 +17,7 @@ from spinodal import _engine
 from spinodal.benchmarks.host import HOST_FIELDS, build_isa, cpu_isa
 from spinodal.benchmarks.records import (
     append_record,
+    default_records_dir,
     make_record,
     markdown_table,
     read_records,
@@ -318,6 +319,20 @@ def test_records_round_trip(tmp_path: Path) -> None:
     (tmp_path / "bad.jsonl").write_text('{"case": "bad"}\nnot json\n')
     with pytest.raises(ValueError, match="bad.jsonl:2"):
         read_records(tmp_path, "bad")
+
+
+def test_records_go_to_the_checkout(tmp_path: Path) -> None:
+    """--record without --records: benchmarks/records of the checkout around the working
+    directory, else of the checkout the engine was built from."""
+    inner = tmp_path / "checkout" / "results" / "bench"
+    inner.mkdir(parents=True)
+    (tmp_path / "checkout" / "benchmarks" / "records").mkdir(parents=True)
+    found = default_records_dir(inner, source_dir="")
+    assert found == tmp_path / "checkout" / "benchmarks" / "records"
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    assert default_records_dir(elsewhere, source_dir=str(REPO)) == RECORDS
+    assert default_records_dir(elsewhere, source_dir="") == elsewhere / "benchmarks" / "records"
 
 
 def test_committed_records_are_well_formed() -> None:

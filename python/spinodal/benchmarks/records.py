@@ -27,13 +27,20 @@ from spinodal.io.atomic import atomic_output
 RECORDS_DIR = Path("benchmarks") / "records"
 
 
-def default_records_dir(start: Path | None = None) -> Path:
+def default_records_dir(start: Path | None = None, source_dir: str | None = None) -> Path:
     """``benchmarks/records`` of the checkout that holds ``start`` (default: the working
-    directory), or of the working directory if none does."""
+    directory), else of the checkout the engine was built from (``source_dir``, default
+    the installed engine's), else under the working directory."""
     here = (start or Path.cwd()).resolve()
     for folder in (here, *here.parents):
         if (folder / RECORDS_DIR).is_dir():
             return folder / RECORDS_DIR
+    if source_dir is None:
+        from spinodal import _engine
+
+        source_dir = str(_engine.build_info().get("source_dir", ""))
+    if source_dir and (Path(source_dir) / RECORDS_DIR).is_dir():
+        return Path(source_dir) / RECORDS_DIR
     return here / RECORDS_DIR
 
 
