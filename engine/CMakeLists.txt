@@ -3,6 +3,7 @@ add_library(spinodal_engine STATIC
   src/cell_grid.cpp
   src/conduction.cpp
   src/density.cpp
+  src/density_pairs.cpp
   src/errors.cpp
   src/forces.cpp
   src/particles.cpp

@@ -1,7 +1,5 @@
 #include "spinodal/density.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -9,10 +7,10 @@
 #include <stdexcept>
 #include <vector>
 
+#include "spinodal/density_pairs.hpp"
 #include "spinodal/kernel.hpp"
 #include "spinodal/mpi/ghost_cells.hpp"
 #include "spinodal/pair_select.hpp"
-#include "spinodal/thread_sums.hpp"
 
 #if (defined(__AVX512F__) && defined(__AVX512VL__)) || defined(__AVX2__)
 #include <immintrin.h>
@@ -265,79 +263,6 @@ HSolution solve_smoothing_length(const Candidates& cand, double h_guess, double 
   return {SolveStatus::converged, h, s.rho, s.drho_dh, 200};
 }
 
-// The particles of a cell and of the cells whose pairs with it it owns (pair_cells) within
-// max(cell's largest h, their own h) of the cell's box, shifted and contiguous, with
-// their index and the sums the pairs give them (as in the force pass).
-struct PairBuffer {
-  std::vector<std::size_t> index;
-  std::vector<double> x, y, z, m, h2, inv_h, rho, drho_dh;
-  // Velocities and the velocity-gradient sums (Balsara switch only).
-  std::vector<double> vx, vy, vz, div, curl_x, curl_y, curl_z;
-  // One row's interacting pairs (pair_select.hpp) and what each gives to its j, packed.
-  std::vector<std::uint32_t> sel;
-  std::vector<double> row_w, row_dh, row_div, row_cx, row_cy, row_cz;
-  void clear() {
-    index.clear();
-    for (auto* v : {&x, &y, &z, &m, &h2, &inv_h, &vx, &vy, &vz}) v->clear();
-  }
-};
-
-template <bool kVelocity>
-void fill_pair_buffer(const Particles& p, const CellGrid& grid, int c, const double* inv_h,
-                      const std::vector<NeighbourCell>& cells, const GhostCells& ghost_cells,
-                      PairBuffer& b) {
-  b.clear();
-  auto h_of = [&](std::size_t j) { return p.h[j]; };
-  const std::size_t begin = grid.cell_begin(c), end = grid.cell_end(c);
-  grid.for_each_candidate(c, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(c), h_of,
-                          [&](std::size_t j, double xj, double yj, double zj) {
-                            if (!ghost_cells.keeps(c, j, begin, end)) return;
-                            b.index.push_back(j);
-                            b.x.push_back(xj);
-                            b.y.push_back(yj);
-                            b.z.push_back(zj);
-                            b.m.push_back(p.mass[j]);
-                            b.h2.push_back(p.h[j] * p.h[j]);
-                            b.inv_h.push_back(inv_h[j]);
-                            if constexpr (kVelocity) {
-                              b.vx.push_back(p.vel_pred.x()[j]);
-                              b.vy.push_back(p.vel_pred.y()[j]);
-                              b.vz.push_back(p.vel_pred.z()[j]);
-                            }
-                          });
-  b.rho.assign(b.x.size(), 0.0);
-  b.drho_dh.assign(b.x.size(), 0.0);
-  if constexpr (kVelocity)
-    for (auto* v : {&b.div, &b.curl_x, &b.curl_y, &b.curl_z}) v->assign(b.x.size(), 0.0);
-  const std::size_t row = b.x.size() + 8;  // the longest row, in whole vectors
-  if (b.sel.size() < row) {
-    b.sel.resize(row);
-    for (auto* v : {&b.row_w, &b.row_dh, &b.row_div, &b.row_cx, &b.row_cy, &b.row_cz})
-      v->resize(row);
-  }
-}
-
-// (1 + 5q)(1 - q)^5_+: the kernel gradient factor F = (dW/dr)/r in units of
-// -norm (56/3) h^-5 (kernel.hpp), branch-free.
-inline double gradient_shape(double q) {
-  const double t = std::max(1.0 - q, 0.0);
-  const double t2 = t * t;
-  return (1.0 + 5.0 * q) * t2 * t2 * t;
-}
-
-// The kernel sums of one pair from q = r/h: w(q) and 3 w + q dw/dq, in units of
-// norm h^-3 and -norm h^-4 (kernel.hpp), branch-free (zero for q >= 1).
-struct KernelSums {
-  double w, dh;
-};
-inline KernelSums kernel_sums(double q) {
-  const double t = std::max(1.0 - q, 0.0);
-  const double t2 = t * t;
-  const double t5 = t2 * t2 * t;
-  const double w = t5 * t * (1.0 + 6.0 * q + (35.0 / 3.0) * q * q);
-  return {w, 3.0 * w - (56.0 / 3.0) * q * q * (1.0 + 5.0 * q) * t5};
-}
-
 // div v_i and |curl v_i| (balsara.hpp) from the sums of m_j gradient_shape(q) times
 // v_ij . r_ij and v_ij x r_ij over the neighbours, at the particle's final h.
 inline void store_velocity_gradient(Particles& p, std::size_t i, double div, double cx, double cy,
@@ -404,171 +329,6 @@ void velocity_gradient_from_buffer(Particles& p, std::size_t i, const DensityBuf
   store_velocity_gradient(p, i, div, cx, cy, cz);
 }
 
-// rho_i(h_i) and drho_i/dh_i at the present h of every particle, every pair once: the
-// pass that serves almost every step, since h was predicted from continuity. Writes
-// p.rho and (in units of -norm h^-4, scaled below) the h derivative into `drho_dh`.
-// With kVelocity, also div v and curl v (balsara.hpp), every pair once, in the same pass.
-template <bool kVelocity>
-void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
-                          std::vector<double>& thread_sums, const GhostCells& ghost_cells) {
-  const std::size_t n = p.n;
-  const int n_cells = grid.n_cells();
-  std::vector<double>& inv_h = p.scratch_pf;  // free until the force pass
-  inv_h.resize(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) inv_h[i] = 1.0 / p.h[i];
-  drho_dh.resize(n);
-  // The curl components are summed in vectors of their own, folded into |curl v| at the end.
-  std::vector<double> curl_y, curl_z;
-  if constexpr (kVelocity) {
-    p.div_v.resize(n);
-    p.curl_v.resize(n);
-    curl_y.resize(n);
-    curl_z.resize(n);
-  }
-  constexpr int kSums = kVelocity ? 6 : 2;
-  int n_threads = 1;
-#pragma omp parallel
-  {
-#pragma omp single
-    {
-      n_threads = omp_get_num_threads();
-      size_thread_sums(thread_sums, n, kSums, n_threads);
-    }
-    const int t = omp_get_thread_num();
-    double* const own[6] = {p.rho.data(),    drho_dh.data(), p.div_v.data(),
-                            p.curl_v.data(), curl_y.data(),  curl_z.data()};
-    double* sum_w = thread_sum_array(own, thread_sums, n, kSums, 0, t);
-    double* sum_dh = thread_sum_array(own, thread_sums, n, kSums, 1, t);
-    double* sum_div = kVelocity ? thread_sum_array(own, thread_sums, n, kSums, 2, t) : nullptr;
-    double* sum_cx = kVelocity ? thread_sum_array(own, thread_sums, n, kSums, 3, t) : nullptr;
-    double* sum_cy = kVelocity ? thread_sum_array(own, thread_sums, n, kSums, 4, t) : nullptr;
-    double* sum_cz = kVelocity ? thread_sum_array(own, thread_sums, n, kSums, 5, t) : nullptr;
-    std::vector<NeighbourCell> cells;
-    PairBuffer b;
-    // Static round-robin chunks: each thread's sums, and so the result, are the same
-    // bits on every run with the same number of threads.
-#pragma omp for schedule(static, 4)
-    for (int c = 0; c < n_cells; ++c) {
-      if (grid.cell_begin(c) == grid.cell_end(c)) continue;
-      grid.pair_cells(c, cells);
-      if (!ghost_cells.needed(c, cells)) continue;
-      fill_pair_buffer<kVelocity>(p, grid, c, inv_h.data(), cells, ghost_cells, b);
-      const std::size_t nb = b.x.size();
-      const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
-      const double *bm = b.m.data(), *binv_h = b.inv_h.data();
-      const double *bvx = b.vx.data(), *bvy = b.vy.data(), *bvz = b.vz.data();
-      double *jw = b.rho.data(), *jdh = b.drho_dh.data();
-      double *jdiv = b.div.data(), *jcx = b.curl_x.data(), *jcy = b.curl_y.data(),
-             *jcz = b.curl_z.data();
-      const double* bh2 = b.h2.data();
-      std::uint32_t* sel = b.sel.data();
-      double *rw = b.row_w.data(), *rdh = b.row_dh.data(), *rdiv = b.row_div.data();
-      double *rcx = b.row_cx.data(), *rcy = b.row_cy.data(), *rcz = b.row_cz.data();
-      const std::size_t first = grid.cell_begin(c);
-      for (std::size_t i = first; i < grid.cell_end(c); ++i) {
-        const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
-        const double m_i = p.mass[i], inv_hi = inv_h[i];
-        const std::size_t li = i - first;  // i's own place in the buffer
-        // The buffered particles after i within max(h_i, h_j) (pair_select.hpp).
-        const std::size_t n_sel =
-            select_pairs(xi, yi, zi, p.h[i] * p.h[i], bx, by, bz, bh2, li + 1, nb, sel);
-        // The self term, W(0, h_i) m_i: w(0) = 1, 3 w + q dw/dq = 3.
-        double w_i = m_i, dh_i = 3.0 * m_i;
-        // With kVelocity also the velocity-gradient sums; without, they stay zero and the
-        // compiler drops them.
-        const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i];
-        const double vzi = p.vel_pred.z()[i];
-        double div_i = 0.0, cx_i = 0.0, cy_i = 0.0, cz_i = 0.0;
-#pragma omp simd reduction(+ : w_i, dh_i, div_i, cx_i, cy_i, cz_i)
-        for (std::size_t s = 0; s < n_sel; ++s) {
-          const int k = static_cast<int>(sel[s]);
-          const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
-          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-          const KernelSums si = kernel_sums(r * inv_hi);
-          const KernelSums sj = kernel_sums(r * binv_h[k]);
-          w_i += bm[k] * si.w;
-          dh_i += bm[k] * si.dh;
-          rw[s] = m_i * sj.w;
-          rdh[s] = m_i * sj.dh;
-          if constexpr (kVelocity) {
-            // v_ij . r_ij and v_ij x r_ij are the same seen from j (both factors flip).
-            const double dvx = vxi - bvx[k], dvy = vyi - bvy[k], dvz = vzi - bvz[k];
-            const double v_dot_r = dvx * dx + dvy * dy + dvz * dz;
-            const double cx = dvy * dz - dvz * dy, cy = dvz * dx - dvx * dz,
-                         cz = dvx * dy - dvy * dx;
-            const double gi = bm[k] * gradient_shape(r * inv_hi);
-            const double gj = m_i * gradient_shape(r * binv_h[k]);
-            div_i += gi * v_dot_r;
-            cx_i += gi * cx;
-            cy_i += gi * cy;
-            cz_i += gi * cz;
-            rdiv[s] = gj * v_dot_r;
-            rcx[s] = gj * cx;
-            rcy[s] = gj * cy;
-            rcz[s] = gj * cz;
-          }
-        }
-        // What the pairs give to each j (AVX2 has no scatter: a scalar loop).
-        for (std::size_t s = 0; s < n_sel; ++s) {
-          const std::uint32_t k = sel[s];
-          jw[k] += rw[s];
-          jdh[k] += rdh[s];
-          if constexpr (kVelocity) {
-            jdiv[k] += rdiv[s];
-            jcx[k] += rcx[s];
-            jcy[k] += rcy[s];
-            jcz[k] += rcz[s];
-          }
-        }
-        if constexpr (kVelocity) {
-          jdiv[li] += div_i;
-          jcx[li] += cx_i;
-          jcy[li] += cy_i;
-          jcz[li] += cz_i;
-        }
-        jw[li] += w_i;
-        jdh[li] += dh_i;
-      }
-      for (std::size_t k = 0; k < nb; ++k) {
-        sum_w[b.index[k]] += jw[k];
-        sum_dh[b.index[k]] += jdh[k];
-        if constexpr (kVelocity) {
-          sum_div[b.index[k]] += jdiv[k];
-          sum_cx[b.index[k]] += jcx[k];
-          sum_cy[b.index[k]] += jcy[k];
-          sum_cz[b.index[k]] += jcz[k];
-        }
-      }
-    }
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int u = 1; u < n_threads; ++u) {
-        const double* s = thread_sum_block(thread_sums, n, kSums, 0, u);
-        p.rho[i] += s[i];
-        drho_dh[i] += s[n + i];
-        if constexpr (kVelocity) {
-          p.div_v[i] += s[2 * n + i];
-          p.curl_v[i] += s[3 * n + i];
-          curl_y[i] += s[4 * n + i];
-          curl_z[i] += s[5 * n + i];
-        }
-      }
-      const double inv_h3 = inv_h[i] * inv_h[i] * inv_h[i];
-      p.rho[i] *= kWendlandC4Norm * inv_h3;
-      drho_dh[i] *= -kWendlandC4Norm * inv_h3 * inv_h[i];
-      if constexpr (kVelocity) {
-        // F = -norm (56/3) h^-5 gradient_shape: div v_i = -(1/rho_i) sum m_j F v_ij . r_ij.
-        const double scale =
-            kWendlandC4Norm * (56.0 / 3.0) * inv_h3 * inv_h[i] * inv_h[i] / p.rho[i];
-        p.div_v[i] *= scale;
-        const double cx = p.curl_v[i], cy = curl_y[i], cz = curl_z[i];
-        p.curl_v[i] = scale * std::sqrt(cx * cx + cy * cy + cz * cz);
-      }
-    }
-  }
-}
-
 }  // namespace
 
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
@@ -577,10 +337,7 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
   // cell by cell, for the particles whose kernel does not yet hold N_ngb masses.
   std::vector<double>& drho_dh = p.scratch_inv_h;  // free until the force pass
   const GhostCells ghost_cells(grid, ghost);
-  if (velocity_gradient)
-    density_at_present_h<true>(p, grid, drho_dh, p.scratch_thread_sums, ghost_cells);
-  else
-    density_at_present_h<false>(p, grid, drho_dh, p.scratch_thread_sums, ghost_cells);
+  density_at_present_h(p, grid, drho_dh, velocity_gradient, ghost_cells);
   constexpr double k4pi3 = 4.0 * kPi / 3.0;
   long iterations = static_cast<long>(p.n), wide = 0;
   long too_wide = -1;  // a particle whose h would exceed the box

@@ -1,15 +1,13 @@
 #include "spinodal/forces.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
 #include "spinodal/kernel.hpp"
-#include "spinodal/mpi/ghost_cells.hpp"
+#include "spinodal/pair_pass.hpp"
 #include "spinodal/pair_physics.hpp"
-#include "spinodal/pair_select.hpp"
 #include "spinodal/thread_sums.hpp"
 
 namespace spinodal {
@@ -22,110 +20,73 @@ struct ForceSums {
   double *ax, *ay, *az, *dudt, *div, *vsig;
 };
 
-// The particles of one cell and of the cells whose pairs with it it owns (pair_cells),
-// restricted to those that can interact with some particle of the cell (within the
-// larger of the cell's largest h and their own h of the cell's box), shifted to the
-// right periodic image and copied into contiguous arrays: every particle of the cell
-// then streams through them in one long vectorised loop. The cell's own particles come
-// first, in order. The a*, dudt, div and vsig arrays collect what the pairs give to the
-// buffered particles, added to their sums once the cell is done.
-struct ForceBuffer {
-  std::vector<std::size_t> index;
-  std::vector<std::uint32_t> index32;  // the same, for the recorded conduction pairs
-  std::vector<double> x, y, z, vx, vy, vz, m, h2, inv_h, rho, inv_rho, pf, c, c_visc, balsara, T;
-  std::vector<double> ax, ay, az, dudt, div, vsig;
-  // One row's interacting pairs (pair_select.hpp): their places in the buffer, and what
-  // each gives to its j (added to the sums above after the row), packed in the same order.
-  std::vector<std::uint32_t> sel, sel_j;  // sel_j: their particle indices (RKL2 record)
-  std::vector<double> row_ax, row_ay, row_az, row_dudt, row_div, row_vsig;
-  std::vector<double> cond;  // conduction coefficients of one row (RKL2)
-  void clear() {
-    index.clear();
-    index32.clear();
-    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &m, &h2, &inv_h, &rho, &inv_rho, &pf, &c, &c_visc,
-                    &balsara, &T})
-      v->clear();
-  }
-  // Zeroes the sums, and sizes the row arrays for the longest row (whole vectors of 8).
-  void zero_sums() {
-    for (auto* v : {&ax, &ay, &az, &dudt, &div, &vsig}) v->assign(x.size(), 0.0);
-    const std::size_t row = x.size() + 8;
-    if (sel.size() < row) {
-      sel.resize(row);
-      sel_j.resize(row);
-      for (auto* v : {&row_ax, &row_ay, &row_az, &row_dudt, &row_div, &row_vsig, &cond})
-        v->resize(row);
-    }
-  }
-};
-
-void fill_buffer(const Particles& p, const CellGrid& grid, int cell,
-                 const std::vector<NeighbourCell>& cells, const double* pf, const double* inv_h,
-                 const GhostCells& ghost_cells, ForceBuffer& b) {
-  b.clear();
-  auto h_of = [&](std::size_t j) { return p.h[j]; };
-  const std::size_t begin = grid.cell_begin(cell), end = grid.cell_end(cell);
-  grid.for_each_candidate(cell, cells, p.pos.x(), p.pos.y(), p.pos.z(), grid.cell_hmax(cell), h_of,
-                          [&](std::size_t j, double xj, double yj, double zj) {
-                            if (!ghost_cells.keeps(cell, j, begin, end)) return;
-                            b.index.push_back(j);
-                            b.index32.push_back(static_cast<std::uint32_t>(j));
-                            b.x.push_back(xj);
-                            b.y.push_back(yj);
-                            b.z.push_back(zj);
-                            b.vx.push_back(p.vel_pred.x()[j]);
-                            b.vy.push_back(p.vel_pred.y()[j]);
-                            b.vz.push_back(p.vel_pred.z()[j]);
-                            b.m.push_back(p.mass[j]);
-                            b.h2.push_back(p.h[j] * p.h[j]);
-                            b.inv_h.push_back(inv_h[j]);
-                            b.rho.push_back(p.rho[j]);
-                            b.inv_rho.push_back(1.0 / p.rho[j]);
-                            b.pf.push_back(pf[j]);
-                            b.c.push_back(p.c[j]);
-                            b.c_visc.push_back(p.c_visc[j]);
-                            b.balsara.push_back(p.balsara[j]);
-                            b.T.push_back(p.T[j]);
-                          });
-  b.zero_sums();
-}
-
-// Every pair once (Newton's third law): particle i of the cell against the buffered
-// particles after it that lie within max(h_i, h_j) (pair_select.hpp). Each side's terms
-// come from the same per-pair functions with the roles of i and j swapped; the compiler
-// shares what the two have in common. What a pair gives to j is packed per row and added
-// to j's sums after the row (AVX2 has no scatter).
+// The force pass's kernel (pair_pass.hpp). Its buffer holds, besides the PairBuffer, every
+// field the pair physics reads of j; the a*, dudt, div and vsig arrays collect what the
+// pairs give to the buffered particles.
 // kRecord: store every pair's conduction coefficient for the RKL2 stages
 // (conduction_pairs.hpp) instead of adding conduction to du/dt.
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
-void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params& params,
-                const double* pf, const double* inv_h, ForceBuffer& b, ForceSums& out,
-                ConductionPairs::List* record) {
-  const double alpha = params.alpha_visc;
-  const double kappa0 = params.kappa0;
-  const std::size_t nb = b.x.size();
-  const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data();
-  const double *bvx = b.vx.data(), *bvy = b.vy.data(), *bvz = b.vz.data();
-  const double *bm = b.m.data(), *bh2 = b.h2.data(), *binv_h = b.inv_h.data();
-  const double *brho = b.rho.data(), *binv_rho = b.inv_rho.data();
-  const double *bpf = b.pf.data(), *bc = b.c.data(), *bT = b.T.data();
-  const double *bcv = b.c_visc.data(), *bbal = b.balsara.data();
-  double *jax = b.ax.data(), *jay = b.ay.data(), *jaz = b.az.data();
-  double *jdudt = b.dudt.data(), *jdiv = b.div.data(), *jvsig = b.vsig.data();
-  std::uint32_t* sel = b.sel.data();
-  double *rax = b.row_ax.data(), *ray = b.row_ay.data(), *raz = b.row_az.data();
-  double *rdudt = b.row_dudt.data(), *rdiv = b.row_div.data(), *rvsig = b.row_vsig.data();
-  double* rcond = b.cond.data();
-  const std::size_t first = grid.cell_begin(cell);
-  for (std::size_t i = first; i < grid.cell_end(cell); ++i) {
+class ForceKernel {
+ public:
+  ForceKernel(const Particles& p, const Params& params, const double* pf, const double* inv_h,
+              ForceSums out, ConductionPairs::List* record)
+      : p_(p), params_(params), pf_(pf), inv_h_(inv_h), out_(out), record_(record) {}
+
+  void start(const PairBuffer& b) {
+    const std::size_t nb = b.size();
+    index32_.resize(nb);
+    for (auto* v :
+         {&vx_, &vy_, &vz_, &m_, &inv_hb_, &rho_, &inv_rho_, &pfb_, &c_, &c_visc_, &balsara_, &T_})
+      v->resize(nb);
+    for (std::size_t k = 0; k < nb; ++k) {
+      const std::size_t j = b.index[k];
+      index32_[k] = static_cast<std::uint32_t>(j);
+      vx_[k] = p_.vel_pred.x()[j];
+      vy_[k] = p_.vel_pred.y()[j];
+      vz_[k] = p_.vel_pred.z()[j];
+      m_[k] = p_.mass[j];
+      inv_hb_[k] = inv_h_[j];
+      rho_[k] = p_.rho[j];
+      inv_rho_[k] = 1.0 / p_.rho[j];
+      pfb_[k] = pf_[j];
+      c_[k] = p_.c[j];
+      c_visc_[k] = p_.c_visc[j];
+      balsara_[k] = p_.balsara[j];
+      T_[k] = p_.T[j];
+    }
+    for (auto* v : {&ax_, &ay_, &az_, &dudt_, &div_, &vsig_}) v->assign(nb, 0.0);
+    const std::size_t row = nb + 8;
+    if (row_ax_.size() < row) {
+      sel_j_.resize(row);
+      for (auto* v : {&row_ax_, &row_ay_, &row_az_, &row_dudt_, &row_div_, &row_vsig_, &cond_})
+        v->resize(row);
+    }
+  }
+
+  // Particle i against the selected buffered particles after it (Newton's third law).
+  // Each side's terms come from the same per-pair functions with the roles of i and j
+  // swapped; the compiler shares what the two have in common. What a pair gives to j is
+  // packed per row and added to j's sums after the row (AVX2 has no scatter).
+  void row(std::size_t i, std::size_t li, const PairBuffer& b, std::size_t n_sel) {
+    const Particles& p = p_;
+    const double alpha = params_.alpha_visc;
+    const double kappa0 = params_.kappa0;
+    const double *bx = b.x.data(), *by = b.y.data(), *bz = b.z.data(), *bh2 = b.h2.data();
+    const double *bvx = vx_.data(), *bvy = vy_.data(), *bvz = vz_.data();
+    const double *bm = m_.data(), *binv_h = inv_hb_.data();
+    const double *brho = rho_.data(), *binv_rho = inv_rho_.data();
+    const double *bpf = pfb_.data(), *bc = c_.data(), *bT = T_.data();
+    const double *bcv = c_visc_.data(), *bbal = balsara_.data();
+    const std::uint32_t* sel = b.sel.data();
+    double *rax = row_ax_.data(), *ray = row_ay_.data(), *raz = row_az_.data();
+    double *rdudt = row_dudt_.data(), *rdiv = row_div_.data(), *rvsig = row_vsig_.data();
+    double* rcond = cond_.data();
     const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
     const double vxi = p.vel_pred.x()[i], vyi = p.vel_pred.y()[i], vzi = p.vel_pred.z()[i];
-    const double m_i = p.mass[i], hi2 = p.h[i] * p.h[i], inv_hi = inv_h[i];
-    const double rho_i = p.rho[i], pf_i = pf[i], c_i = p.c[i], T_i = p.T[i];
+    const double m_i = p.mass[i], hi2 = p.h[i] * p.h[i], inv_hi = inv_h_[i];
+    const double rho_i = p.rho[i], pf_i = pf_[i], c_i = p.c[i], T_i = p.T[i];
     const double cv_i = p.c_visc[i], bal_i = p.balsara[i];
     const double kappa_i = kappa0 * rho_i, inv_rho_i = 1.0 / rho_i;
-    const std::size_t li = i - first;  // i's own place in the buffer (its sums live there too)
-    const std::size_t n_sel = select_pairs(xi, yi, zi, hi2, bx, by, bz, bh2, li + 1, nb, sel);
     double ax = 0.0, ay = 0.0, az = 0.0, dudt = 0.0, div = 0.0;
     double vsig_max = 2.0 * c_i;
     // Branch-free so that it vectorises: kernels vanish beyond their support.
@@ -191,6 +152,18 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
       rdiv[s] = div_j;
       rvsig[s] = vsig_pair;
     }
+    give(i, li, b, n_sel, {ax, ay, az, dudt, div, vsig_max});
+  }
+
+  // What the pairs of row i gave to each j, and to i itself (`own`: a x, y, z, du/dt,
+  // div v and the largest signal speed), into the buffer's sums.
+  void give(std::size_t i, std::size_t li, const PairBuffer& b, std::size_t n_sel,
+            const std::array<double, 6>& own) {
+    const std::uint32_t* sel = b.sel.data();
+    double *jax = ax_.data(), *jay = ay_.data(), *jaz = az_.data();
+    double *jdudt = dudt_.data(), *jdiv = div_.data(), *jvsig = vsig_.data();
+    const double *rax = row_ax_.data(), *ray = row_ay_.data(), *raz = row_az_.data();
+    const double *rdudt = row_dudt_.data(), *rdiv = row_div_.data(), *rvsig = row_vsig_.data();
     for (std::size_t s = 0; s < n_sel; ++s) {
       const std::uint32_t k = sel[s];
       jax[k] -= rax[s];
@@ -203,100 +176,121 @@ void cell_pairs(const Particles& p, int cell, const CellGrid& grid, const Params
       }
     }
     if constexpr (kRecord) {
-      std::uint32_t* sel_j = b.sel_j.data();
-      for (std::size_t s = 0; s < n_sel; ++s) sel_j[s] = b.index32[sel[s]];
-      ConductionPairs::append_row(*record, static_cast<std::uint32_t>(i), rcond, sel_j, n_sel);
+      std::uint32_t* sel_j = sel_j_.data();
+      for (std::size_t s = 0; s < n_sel; ++s) sel_j[s] = index32_[sel[s]];
+      ConductionPairs::append_row(*record_, static_cast<std::uint32_t>(i), cond_.data(), sel_j,
+                                  n_sel);
     }
-    jax[li] += ax;
-    jay[li] += ay;
-    jaz[li] += az;
-    jdudt[li] += dudt;
-    jdiv[li] += div;
-    jvsig[li] = std::max(jvsig[li], vsig_max);
+    jax[li] += own[0];
+    jay[li] += own[1];
+    jaz[li] += own[2];
+    jdudt[li] += own[3];
+    jdiv[li] += own[4];
+    jvsig[li] = std::max(jvsig[li], own[5]);
   }
-  for (std::size_t k = 0; k < nb; ++k) {
-    const std::size_t j = b.index[k];
-    out.ax[j] += jax[k];
-    out.ay[j] += jay[k];
-    out.az[j] += jaz[k];
-    out.dudt[j] += jdudt[k];
-    out.div[j] += jdiv[k];
-    out.vsig[j] = std::max(out.vsig[j], jvsig[k]);
+
+  void flush(const PairBuffer& b) {
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      const std::size_t j = b.index[k];
+      out_.ax[j] += ax_[k];
+      out_.ay[j] += ay_[k];
+      out_.az[j] += az_[k];
+      out_.dudt[j] += dudt_[k];
+      out_.div[j] += div_[k];
+      out_.vsig[j] = std::max(out_.vsig[j], vsig_[k]);
+    }
   }
-}
+
+ private:
+  const Particles& p_;
+  const Params& params_;
+  const double *pf_, *inv_h_;
+  ForceSums out_;
+  ConductionPairs::List* record_;
+  std::vector<std::uint32_t> index32_;  // the buffer's particle indices, for the RKL2 record
+  std::vector<double> vx_, vy_, vz_, m_, inv_hb_, rho_, inv_rho_, pfb_, c_, c_visc_, balsara_, T_;
+  std::vector<double> ax_, ay_, az_, dudt_, div_, vsig_;
+  std::vector<std::uint32_t> sel_j_;  // the selected pairs' particle indices (RKL2 record)
+  std::vector<double> row_ax_, row_ay_, row_az_, row_dudt_, row_div_, row_vsig_;
+  std::vector<double> cond_;  // conduction coefficients of one row (RKL2)
+};
+
+// The force pass (pair_pass.hpp): six sums per particle for every thread after the first.
+template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
+class ForcePass {
+ public:
+  ForcePass(Particles& p, const CellGrid& grid, const Params& params, ConductionPairs* record)
+      : p_(p), grid_(grid), params_(params), record_(record) {
+    // Per-particle factors once per pass, not once per pair: f P / rho^2 and 1/h.
+    const std::size_t n = p.n;
+    p.scratch_pf.resize(n);
+    p.scratch_inv_h.resize(n);
+    double* pf = p.scratch_pf.data();
+    double* inv_h = p.scratch_inv_h.data();
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      pf[i] = p.f[i] * p.P[i] / (p.rho[i] * p.rho[i]);
+      inv_h[i] = 1.0 / p.h[i];
+    }
+  }
+
+  void prepare(int n_threads) {
+    n_threads_ = n_threads;
+    size_thread_sums(p_.scratch_thread_sums, p_.n, 6, n_threads);
+    if constexpr (kRecord) {
+      record_->lists.resize(static_cast<std::size_t>(n_threads));
+      const auto& L = grid_.box();
+      record_->repeats = 2.0 * grid_.global_hmax() > std::min({L[0], L[1], L[2]});
+    }
+  }
+
+  ForceKernel<kMomentum, kViscosity, kConduction, kRecord> kernel(int t) {
+    double* const own[6] = {p_.acc.x(),     p_.acc.y(),        p_.acc.z(),
+                            p_.dudt.data(), p_.drho_dt.data(), p_.vsig.data()};
+    double* a[6];
+    for (int k = 0; k < 6; ++k) a[k] = thread_sum_array(own, p_.scratch_thread_sums, p_.n, 6, k, t);
+    ConductionPairs::List* own_record = nullptr;
+    if constexpr (kRecord) {
+      own_record = &record_->lists[static_cast<std::size_t>(t)];
+      own_record->clear();
+    }
+    return {p_,
+            params_,
+            p_.scratch_pf.data(),
+            p_.scratch_inv_h.data(),
+            ForceSums{a[0], a[1], a[2], a[3], a[4], a[5]},
+            own_record};
+  }
+
+  void finish(std::size_t i) {
+    const std::size_t n = p_.n;
+    for (int u = 1; u < n_threads_; ++u) {
+      const double* s = thread_sum_block(p_.scratch_thread_sums, n, 6, 0, u);
+      p_.acc.x()[i] += s[i];
+      p_.acc.y()[i] += s[n + i];
+      p_.acc.z()[i] += s[2 * n + i];
+      p_.dudt[i] += s[3 * n + i];
+      p_.drho_dt[i] += s[4 * n + i];
+      p_.vsig[i] = std::max(p_.vsig[i], s[5 * n + i]);
+    }
+    // Continuity with grad-h: drho/dt = f_i sum_j m_j v_ij . grad_i W_ij(h_i); used to
+    // predict h for the next density pass.
+    p_.drho_dt[i] *= p_.f[i];
+  }
+
+ private:
+  Particles& p_;
+  const CellGrid& grid_;
+  const Params& params_;
+  ConductionPairs* record_;
+  int n_threads_ = 1;
+};
 
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 void force_loop(Particles& p, const CellGrid& grid, const Params& params, ConductionPairs* record,
                 const GhostCells& ghost_cells) {
-  const int n_cells = grid.n_cells();
-  const std::size_t n = p.n;
-  // Per-particle factors once per pass, not once per pair: f P / rho^2 and 1/h.
-  p.scratch_pf.resize(n);
-  p.scratch_inv_h.resize(n);
-  double* pf = p.scratch_pf.data();
-  double* inv_h = p.scratch_inv_h.data();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    pf[i] = p.f[i] * p.P[i] / (p.rho[i] * p.rho[i]);
-    inv_h[i] = 1.0 / p.h[i];
-  }
-  int n_threads = 1;
-
-#pragma omp parallel
-  {
-#pragma omp single
-    {
-      // Six sums per particle for every thread after the first.
-      n_threads = omp_get_num_threads();
-      size_thread_sums(p.scratch_thread_sums, n, 6, n_threads);
-      if constexpr (kRecord) {
-        record->lists.resize(static_cast<std::size_t>(n_threads));
-        const auto& L = grid.box();
-        record->repeats = 2.0 * grid.global_hmax() > std::min({L[0], L[1], L[2]});
-      }
-    }
-    const int t = omp_get_thread_num();
-    double* const own[6] = {p.acc.x(),     p.acc.y(),        p.acc.z(),
-                            p.dudt.data(), p.drho_dt.data(), p.vsig.data()};
-    double* a[6];
-    for (int k = 0; k < 6; ++k) a[k] = thread_sum_array(own, p.scratch_thread_sums, n, 6, k, t);
-    ForceSums out{a[0], a[1], a[2], a[3], a[4], a[5]};
-    ConductionPairs::List* own_record = nullptr;
-    if constexpr (kRecord) {
-      own_record = &record->lists[static_cast<std::size_t>(t)];
-      own_record->clear();
-    }
-
-    std::vector<NeighbourCell> cells;
-    ForceBuffer b;
-    // Static round-robin chunks: each thread's sums, and so the result, are the same
-    // bits on every run with the same number of threads.
-#pragma omp for schedule(static, 4)
-    for (int cell = 0; cell < n_cells; ++cell) {
-      if (grid.cell_begin(cell) == grid.cell_end(cell)) continue;
-      grid.pair_cells(cell, cells);
-      if (!ghost_cells.needed(cell, cells)) continue;
-      fill_buffer(p, grid, cell, cells, pf, inv_h, ghost_cells, b);
-      cell_pairs<kMomentum, kViscosity, kConduction, kRecord>(p, cell, grid, params, pf, inv_h, b,
-                                                              out, own_record);
-    }
-    // (The implicit barrier of the loop: every thread's sums are complete.)
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int u = 1; u < n_threads; ++u) {
-        const double* s = thread_sum_block(p.scratch_thread_sums, n, 6, 0, u);
-        p.acc.x()[i] += s[i];
-        p.acc.y()[i] += s[n + i];
-        p.acc.z()[i] += s[2 * n + i];
-        p.dudt[i] += s[3 * n + i];
-        p.drho_dt[i] += s[4 * n + i];
-        p.vsig[i] = std::max(p.vsig[i], s[5 * n + i]);
-      }
-      // Continuity with grad-h: drho/dt = f_i sum_j m_j v_ij . grad_i W_ij(h_i); used to
-      // predict h for the next density pass.
-      p.drho_dt[i] *= p.f[i];
-    }
-  }
+  ForcePass<kMomentum, kViscosity, kConduction, kRecord> pass(p, grid, params, record);
+  run_pair_pass(p, grid, ghost_cells, pass);
 }
 
 }  // namespace
