@@ -49,6 +49,7 @@ if(SPINODAL_PYTHON)
   set(SPINODAL_IDENTITY_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/engine_identity.cpp)
   add_custom_target(engine_identity
     COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${SPINODAL_IDENTITY_CPP}
+            -DPython_EXECUTABLE=${Python_EXECUTABLE}
             -P ${CMAKE_SOURCE_DIR}/cmake/engine_identity.cmake
     BYPRODUCTS ${SPINODAL_IDENTITY_CPP}
     COMMENT "Engine identity"

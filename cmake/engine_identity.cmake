@@ -1,35 +1,25 @@
 # The engine's identity, run at every build (cmake -P, target engine_identity of the
-# top-level CMakeLists.txt): a SHA-256 over the sources that make up the engine module and
+# top-level CMakeLists.txt): the hash of the sources that make up the engine module and
 # the git commit of the source tree, written into a generated C++ file that the module
 # compiles in (spinodal._engine.build_info()). The file is rewritten only when its content
 # changes, so an unchanged tree rebuilds nothing.
 #
-# The hash must equal spinodal.identity.source_hash(): the same files, the same text.
-#   files: engine/include/**, engine/src/** (*.hpp, *.h, *.cpp), python/src/** (same),
-#          CMakeLists.txt, engine/CMakeLists.txt, cmake/engine_identity.cmake, no name
-#          starting with "." (editor files); sorted by their relative path
-#   hash:  SHA-256 of the lines "<relative path> <SHA-256 of the file>\n"
+# The hash is spinodal.engine.identity.source_hash(), computed by running that file (it
+# needs only the standard library): one implementation, so the build and the package
+# cannot disagree. It is taken over the sources without comments and with whitespace
+# normalised, so that a comment or formatting edit keeps the engine's identity.
 #
-# Inputs: -DSOURCE_DIR=<checkout> -DOUTPUT=<generated .cpp>.
+# Inputs: -DSOURCE_DIR=<checkout> -DOUTPUT=<generated .cpp> -DPython_EXECUTABLE=<python>.
 cmake_minimum_required(VERSION 3.20)
 
-set(_globs)
-foreach(dir engine/include engine/src python/src)
-  foreach(ext hpp h cpp)
-    list(APPEND _globs "${SOURCE_DIR}/${dir}/*.${ext}")
-  endforeach()
-endforeach()
-file(GLOB_RECURSE _files RELATIVE "${SOURCE_DIR}" ${_globs})
-list(APPEND _files CMakeLists.txt engine/CMakeLists.txt cmake/engine_identity.cmake)
-list(FILTER _files EXCLUDE REGEX "(^|/)\\.")
-list(REMOVE_DUPLICATES _files)
-list(SORT _files)
-set(_text "")
-foreach(f IN LISTS _files)
-  file(SHA256 "${SOURCE_DIR}/${f}" _h)
-  string(APPEND _text "${f} ${_h}\n")
-endforeach()
-string(SHA256 SOURCE_HASH "${_text}")
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" "${SOURCE_DIR}/python/spinodal/engine/identity.py"
+          --hash-sources "${SOURCE_DIR}"
+  RESULT_VARIABLE _rc OUTPUT_VARIABLE SOURCE_HASH ERROR_VARIABLE _err
+  OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(NOT _rc EQUAL 0 OR NOT SOURCE_HASH MATCHES "^[0-9a-f]+$")
+  message(FATAL_ERROR "engine identity: hashing the sources failed (${_rc}): ${_err}")
+endif()
 
 # The commit of the checkout the sources are in (never of the build directory), with
 # "-dirty" when tracked files differ from it; SPINODAL_GIT_COMMIT from the environment

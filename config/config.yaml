@@ -36,7 +36,7 @@ threads:
   run: 1                 # 2 runs side by side on 2 cores
 
 # Extra run settings for every run (docs/config.md). The study runs the engine's model
-# defaults, the choices of the paper check (issue 9, docs/paper_check): Gadget-2's
+# defaults, the choices of the paper check (docs/paper_check): Gadget-2's
 # viscosity (sqrt(gamma P/rho) and the Balsara switch). The glass's own scatter is kept:
 # at N_ngb = 64 it is sigma_rho = 1.3e-3, above the paper's 3.5e-4 at N_ngb = 250.
 # The h solve stops within 4e-3 of N_ngb masses (the engine's default is 1e-4): at this

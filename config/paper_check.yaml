@@ -1,5 +1,5 @@
 # The paper check and the study of the model choices, at the paper's own resolution
-# (issue 9; DESIGN.md sec. 5). Not part of the default study:
+# (docs/paper_check.md). Not part of the default study:
 #
 #   snakemake --cores 2 paper_check    # runs `default` below -> docs/paper_check/
 #   snakemake --cores 2 model_study    # every variant, at T0 = 0.8 -> docs/paper_check/
@@ -29,7 +29,7 @@ check:
     - {T0: 0.6, couplings: [ST, PT], t_max: 2.5}
 
 # The controlled study: one model choice varied at a time (sph and noise keys of
-# docs/config.md), each run for these scenes and seeds (issue 9: ST to t = 1.5 for the
+# docs/config.md), each run for these scenes and seeds (ST to t = 1.5 for the
 # onset and Table I's beta, PT to t = 4 for Table II's t1 and t2). The glass-seed spread
 # is measured on the paper check's variant, with three seeds.
 model_study:
@@ -42,7 +42,7 @@ model_study:
 # Each variant states every choice it makes, so that its meaning does not change with
 # the defaults (docs/paper_check/model_study.md has the results).
 variants:
-  # The reading before issue 9: the repulsive-part sound speed, no switch, the glass's
+  # The first reading of the paper: the repulsive-part sound speed, no switch, the glass's
   # own noise (sigma_rho = 2.1e-4 at N = 1e5 for seed 1).
   repulsive: {sph: {viscosity_sound_speed: repulsive, balsara: false}}
   gadget2: {sph: {viscosity_sound_speed: gadget2, balsara: false}}

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from spinodal.run import checkpoint_path
+from spinodal.run.checkpoint import checkpoint_path
 
 
 def spinodal_cli(*args: str | Path) -> subprocess.Popen:

@@ -1,6 +1,6 @@
 """Reference implementations for the engine physics tests: lattices, and brute-force
-O(N^2) SPH sums written from the equations of the paper (Pütz & Nielaba 2016, eqs. 4-11;
-DESIGN.md section 2), independent of the engine's code.
+O(N^2) SPH sums written from the equations of the paper (Pütz & Nielaba 2016, eqs. 4-11),
+independent of the engine's code.
 
 Sign conventions: r_ij = r_i - r_j (periodic minimum image), v_ij = v_i - v_j, and
 grad_i W(r_ij, h) = F(r_ij, h) r_ij with F = (dW/dr) / r <= 0.

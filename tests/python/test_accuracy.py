@@ -113,7 +113,16 @@ def test_study_sweep_on_tiny_settings(glass: Path, tmp_path: Path) -> None:
     errors, series = A.study_sweep(budget, glass_dir, jobs=1)
     assert set(A.COLUMNS) <= set(errors.columns)
     assert set(errors["role"]) == {"reference", "variant", "seed_spread"}
-    assert (errors.loc[errors["role"] == "reference", "error"] == 0).all()
+    # The variant's errors are the RMS differences of its series from the reference's,
+    # recomputed here from the series themselves (every output time after t = 0).
+    ref = series[series["label"] == "512/64/0.002"].set_index("t")
+    variant = series[series["label"] == "512/64/0.004"].set_index("t")
+    for kind in ("mu_l", "T_mean"):
+        diff = (variant[kind] - ref[kind])[ref.index > 0]
+        rms = float(np.sqrt(np.mean(diff.to_numpy() ** 2)))
+        row = errors[(errors["role"] == "variant") & (errors["error_kind"] == kind)]
+        assert float(row["error"].iloc[0]) == pytest.approx(rms, rel=1e-12, abs=1e-15), kind
+    assert rms > 0  # the two steps give different series: the check compares something
     finite = errors["error"].dropna()
     assert (finite >= 0).all() and len(finite) >= 10
     assert set(series["label"]) == {"512/64/0.002", "512/64/0.004", "512/64/0.004 s2"}

@@ -1,11 +1,11 @@
-"""Tests of spinodal.analysis against brute force and planted geometries."""
+"""Tests of spinodal.analysis.diagnostics against brute force and planted geometries."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from spinodal import analysis as A
+from spinodal.analysis import diagnostics as A
 
 
 def lattice(n: tuple[int, int, int], box: tuple[float, float, float]) -> np.ndarray:

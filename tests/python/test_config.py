@@ -1,4 +1,4 @@
-"""Tests of the run configuration (spinodal.config)."""
+"""Tests of the run configuration (spinodal.config.model)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from spinodal.config import (
+from spinodal.config.model import (
     ConfigError,
     RunConfig,
     check_against_initial_conditions,

@@ -1,4 +1,4 @@
-"""Faults (issue 12, item 4): a full disk, a read-only output directory, two processes on
+"""Faults: a full disk, a read-only output directory, two processes on
 one output, SIGKILL in the middle of a checkpoint write, an interrupted Snakemake study.
 
 A real full disk and a real read-only directory need a mount: as root the tests mount a
@@ -27,12 +27,13 @@ import xarray as xr
 import yaml
 
 import spinodal
-from spinodal import io as spio
-from spinodal.cli import main as cli_main
-from spinodal.glass import make_glass
-from spinodal.io import read_initial_conditions, write_initial_conditions
-from spinodal.outputs import OutputBusy
-from spinodal.run import Run, checkpoint_path
+from spinodal.cli.main import main as cli_main
+from spinodal.ic.files import read_initial_conditions, write_initial_conditions
+from spinodal.ic.glass import make_glass
+from spinodal.io import run_file
+from spinodal.run.checkpoint import checkpoint_path
+from spinodal.run.driver import Run
+from spinodal.run.outputs import OutputBusy
 
 N, NGB = 400, 40
 REPO = Path(__file__).resolve().parents[2]
@@ -98,8 +99,8 @@ _HALF_WRITE = textwrap.dedent(
     import io, sys, time
     from pathlib import Path
     import numpy as np
-    from spinodal.cli import main
-    from spinodal.run import checkpoint_path
+    from spinodal.cli.main import main
+    from spinodal.run.checkpoint import checkpoint_path
 
     pause, args = float(sys.argv[1]), sys.argv[2:]
     out = args[args.index("--out") + 1]
@@ -234,7 +235,7 @@ def test_full_disk_during_the_run_file_keeps_the_finished_state(
 ) -> None:
     out = tmp_path / "run.nc"
     out.write_bytes(b"an older run file")  # an earlier result must not be clobbered
-    real = spio._write_variable
+    real = run_file.write_variable
     calls = [0]
 
     def write_variable(*args, **kwargs) -> None:
@@ -243,7 +244,7 @@ def test_full_disk_during_the_run_file_keeps_the_finished_state(
             raise _enospc()
         real(*args, **kwargs)
 
-    monkeypatch.setattr(spio, "_write_variable", write_variable)
+    monkeypatch.setattr(run_file, "write_variable", write_variable)
     log = tmp_path / "log.txt"
     # No periodic checkpoint: what is left is the state written when the run file failed.
     config = {**CONFIG, "checkpoint": {"interval_wall_s": 600.0}}
@@ -255,7 +256,7 @@ def test_full_disk_during_the_run_file_keeps_the_finished_state(
     with np.load(checkpoint_path(out)) as z:
         assert float(z["engine/time"]) == pytest.approx(CONFIG["time"]["t_max"])
 
-    monkeypatch.setattr(spio, "_write_variable", real)  # space returns
+    monkeypatch.setattr(run_file, "write_variable", real)  # space returns
     with open(log, "w") as fh:
         Run(config, scene["glass"], out, log=fh).execute()
     assert "resuming" in log.read_text() and "t = 0.5" in log.read_text()
@@ -334,7 +335,7 @@ _FULL_DISK = """
         result["checkpoint_t"] = repr(exc)
     result["left_full"] = sorted(p.name for p in disk.iterdir())
     # The netCDF writer on the full disk, directly.
-    from spinodal.io import write_run_file
+    from spinodal.io.run_file import write_run_file
     try:
         write_run_file(disk / "other.nc", times=np.arange(3.0), diagnostics={},
                        histogram_edges=np.linspace(0, 2, 3), histograms=np.zeros((3, 2)),
@@ -463,11 +464,12 @@ def small_study(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """Two runs (ST and one tau at T0 = 0.8) of the tiny study, run without interruption.
 
     (T0 = 0.8, not deeper: at N = 500, N_ngb = 40 a quench to 0.6-0.7 stops with T < 0 for
-    a few glasses in ten, with the engine before session 9 as with today's; which ones
-    depends on the round-off of the glass. This test is about resuming, not that limit.)"""
+    a few glasses in ten; which ones depends on the round-off of the glass. This test is
+    about resuming, not that limit.)"""
     root = tmp_path_factory.mktemp("small_study")
     config = yaml.safe_load((REPO / "config" / "test.yaml").read_text())
     config["grid"] = {"T0": [0.8], "tau": [1e-4], "pt": False, "st": True}
+    config["resolution"]["t_max"] = 1.5  # 31 output times: enough to stop in between
     config["run"] = {"checkpoint": {"interval_wall_s": 0.1}}  # something to resume from
     path = root / "study.yaml"
     path.write_text(yaml.safe_dump(config))

@@ -1,4 +1,4 @@
-"""Tests of spinodal.fits: growth-law fits (Table I) and reflection points (Table II)."""
+"""Tests of spinodal.analysis.fits: growth-law fits (Table I) and reflection points (Table II)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,8 @@ import pytest
 from scipy import stats
 from scipy.interpolate import PchipInterpolator
 
-from spinodal.fits import (
+from spinodal.analysis.fits import (
     FORMS,
-    PAPER_TABLE_I,
-    PAPER_TABLE_II,
     FitResult,
     best_fit,
     best_form,
@@ -21,6 +19,7 @@ from spinodal.fits import (
     growth_model,
     reflection_points,
 )
+from spinodal.paper.reference import PAPER_TABLE_I, PAPER_TABLE_II
 
 # Output cadence of the paper's diagnostics (Delta t = 0.05), as float sample times.
 T = np.arange(0, 1001) * 0.05

@@ -1,7 +1,6 @@
-"""Bad initial-condition files and impossible glass requests, refused before any work
-(issue 12, item 3): every case through the command line, one line of message naming the
-variable, the particle index and the value as a plain number, exit status 2, nothing
-written.
+"""Bad initial-condition files and impossible glass requests, refused before any work:
+every case through the command line, one line of message naming the variable, the
+particle index and the value as a plain number, exit status 2, nothing written.
 """
 
 from __future__ import annotations
@@ -16,11 +15,13 @@ import numpy as np
 import pytest
 import yaml
 
-from spinodal.cli import main as cli_main
-from spinodal.glass import make_glass
-from spinodal.io import ICError, InitialConditions, read_initial_conditions
-from spinodal.outputs import lock_path
-from spinodal.run import checkpoint_path
+from spinodal.cli.main import main as cli_main
+from spinodal.ic.checks import ICError
+from spinodal.ic.conditions import InitialConditions
+from spinodal.ic.files import read_initial_conditions
+from spinodal.ic.glass import make_glass
+from spinodal.run.checkpoint import checkpoint_path
+from spinodal.run.outputs import lock_path
 
 N = 300
 NGB = 40
@@ -283,7 +284,7 @@ def test_the_real_command_prints_one_line(glass: InitialConditions, tmp_path: Pa
 
 
 def test_writing_coincident_particles_is_refused(glass: InitialConditions, tmp_path: Path) -> None:
-    from spinodal.io import write_initial_conditions
+    from spinodal.ic.files import write_initial_conditions
 
     pos = glass.pos.copy()
     pos[1] = pos[0]

@@ -1,6 +1,7 @@
-"""The engine's identity (spinodal.identity): recorded, printed, and what it protects.
+"""The engine's identity (spinodal.engine.identity): recorded, printed, and what it protects.
 
 - the checkout's source hash computed in Python equals the build's (cmake/engine_identity.cmake);
+  a comment or formatting edit keeps it, a code edit changes it;
 - a changed source makes the installed engine stale (what scripts/bootstrap.sh and the
   workflow check); ``spinodal --version`` prints the identity;
 - run files record it; a checkpoint of another configuration, initial condition or
@@ -22,10 +23,10 @@ import xarray as xr
 import yaml
 from cli_helpers import spinodal_cli, stop_after_checkpoint
 
-from spinodal import identity
-from spinodal.glass import make_glass
-from spinodal.io import read_initial_conditions, write_initial_conditions
-from spinodal.run import checkpoint_path
+from spinodal.engine import identity
+from spinodal.ic.files import read_initial_conditions, write_initial_conditions
+from spinodal.ic.glass import make_glass
+from spinodal.run.checkpoint import checkpoint_path
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "cmake" / "engine_identity.cmake"
@@ -36,7 +37,14 @@ def _cmake_identity(source: Path, tmp_path: Path) -> dict[str, str]:
     out = tmp_path / "engine_identity.cpp"
     cmake = shutil.which("cmake", path=str(Path(sys.executable).parent)) or "cmake"
     subprocess.run(  # noqa: S603
-        [cmake, f"-DSOURCE_DIR={source}", f"-DOUTPUT={out}", "-P", str(SCRIPT)],
+        [
+            cmake,
+            f"-DSOURCE_DIR={source}",
+            f"-DOUTPUT={out}",
+            f"-DPython_EXECUTABLE={sys.executable}",
+            "-P",
+            str(SCRIPT),
+        ],  # fmt: skip
         check=True,
         capture_output=True,
     )
@@ -44,9 +52,10 @@ def _cmake_identity(source: Path, tmp_path: Path) -> dict[str, str]:
 
 
 def _fake_checkout(tmp_path: Path) -> Path:
-    """A copy of the engine's sources (no git): what the hash covers, nothing else."""
+    """A copy of the engine's sources (no git): what the hash covers, and the module that
+    computes it."""
     root = tmp_path / "checkout"
-    for rel in identity.source_files(REPO):
+    for rel in [*identity.source_files(REPO), "python/spinodal/engine/identity.py"]:
         (root / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(REPO / rel, root / rel)
     return root
@@ -58,13 +67,56 @@ def test_source_hash_equals_the_builds(tmp_path: Path) -> None:
     assert built["source_hash"] == identity.source_hash(root) == identity.source_hash(REPO)
     assert built["git_commit"] == "unknown"  # not a git checkout
     assert re.fullmatch(r"[0-9a-f]{40}(-dirty)?", _cmake_identity(REPO, tmp_path)["git_commit"])
-    # Any edit of a source changes both; an editor's hidden file changes neither.
+    # An editor's hidden file, a comment and re-indented code change neither hash.
     source = root / "engine" / "src" / "simulation.cpp"
     (source.parent / ".#simulation.cpp").write_text("editor lock")
     assert identity.source_hash(root) == built["source_hash"]
-    source.write_text(source.read_text() + "\n// edited\n")
+    text = source.read_text()
+    source.write_text("// a new comment\n" + text.replace("\n  ", "\n      ") + "\n/* end */\n")
+    assert _cmake_identity(root, tmp_path)["source_hash"] == built["source_hash"]
+    cmake_file = root / "engine" / "CMakeLists.txt"
+    cmake_file.write_text("# a comment\n" + cmake_file.read_text())
+    assert identity.source_hash(root) == built["source_hash"]
+    # A change to the code changes both, to the same hash.
+    source.write_text(text + "\nnamespace { const int edited = 1; }\n")
     edited = _cmake_identity(root, tmp_path)["source_hash"]
     assert edited != built["source_hash"] and edited == identity.source_hash(root)
+
+
+@pytest.mark.parametrize(
+    ("same", "other"),
+    [
+        ("int a = 1; // one\n", "int  a =\n   1;\n"),
+        ("/* a\n block */ f(x);", "f(x);"),
+        ('s = "// not a comment";', 's = "// not a comment"; // a comment'),
+        ("#include <a>\n#include <b>\nint x;", "#include <a>\n\n#include <b>\n  int x;"),
+    ],
+)
+def test_normalised_source_drops_comments_and_layout(same: str, other: str) -> None:
+    assert identity.normalised_source(same) == identity.normalised_source(other)
+
+
+@pytest.mark.parametrize(
+    ("one", "two"),
+    [
+        ("int a = 1;", "int a = 2;"),
+        ('s = "a  b";', 's = "a b";'),  # whitespace inside a literal is code
+        ('s = "/* x */";', 's = "";'),
+        ("c = '/'; d = 1;", "c = '/'; d = 2;"),
+        ("#define A 1\n+2", "#define A 1 +2"),  # a directive ends at its line
+        ("n = 1'000; m = 1;", "n = 1'000; m = 2;"),  # digit separators are not literals
+    ],
+)
+def test_normalised_source_keeps_every_change_of_code(one: str, two: str) -> None:
+    assert identity.normalised_source(one) != identity.normalised_source(two)
+
+
+def test_normalised_cmake_drops_comments_only() -> None:
+    a = 'set(X "a # b")  # why\nadd(Y)\n'
+    assert identity.normalised_source(a, cmake=True) == 'set(X "a # b") add(Y)'
+    assert identity.normalised_source(a, cmake=True) != identity.normalised_source(
+        'set(X "a")\nadd(Y)', cmake=True
+    )
 
 
 def test_installed_engine_identity() -> None:
@@ -86,7 +138,7 @@ def test_changed_sources_make_the_engine_stale(tmp_path: Path) -> None:
     source.write_text(source.read_text() + "\n// edited\n")
     for flag in ("--source", "--check-install"):
         proc = subprocess.run(  # noqa: S603
-            [sys.executable, "-m", "spinodal.identity", flag, str(root)],
+            [sys.executable, "-m", "spinodal.engine.identity", flag, str(root)],
             capture_output=True,
             text=True,
             check=False,

@@ -1,9 +1,10 @@
-"""Tests of the netCDF files (spinodal.io)."""
+"""Tests of the netCDF files (spinodal.io, spinodal.ic.files)."""
 
 from __future__ import annotations
 
 import datetime
 import re
+import subprocess
 from pathlib import Path
 
 import netCDF4
@@ -13,18 +14,14 @@ import xarray as xr
 import yaml
 
 from spinodal import __version__
-from spinodal.config import load_config
-from spinodal.io import (
-    VARIABLES,
-    ICError,
-    InitialConditions,
-    atomic_output,
-    open_run,
-    provenance,
-    read_initial_conditions,
-    write_initial_conditions,
-    write_run_file,
-)
+from spinodal.config.model import load_config
+from spinodal.ic.checks import ICError
+from spinodal.ic.conditions import InitialConditions
+from spinodal.ic.files import read_initial_conditions, write_initial_conditions
+from spinodal.io.atomic import atomic_output
+from spinodal.io.provenance import provenance
+from spinodal.io.run_file import open_run, write_run_file
+from spinodal.io.schema import VARIABLES
 
 N = 64
 
@@ -392,7 +389,7 @@ def test_run_file_without_snapshots(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("change", "expected"),
     [
-        (("diagnostics", "nonsense", np.zeros(N_T)), "add it to spinodal.io.VARIABLES"),
+        (("diagnostics", "nonsense", np.zeros(N_T)), "add it to spinodal.io.schema.VARIABLES"),
         (("diagnostics", "xi_l", np.zeros(N_T + 1)), "diagnostics['xi_l']: shape"),
         (("snapshots", "pos", np.zeros((N_SNAP, N, 2))), "snapshots['pos']: shape"),
         (("snapshots", "rho", np.zeros((N_SNAP + 1, N))), "snapshots['rho']: shape"),
@@ -419,11 +416,31 @@ def test_inconsistent_run_data_is_refused(tmp_path: Path, change: tuple, expecte
 # Provenance
 
 
+def _checkout_commit() -> str:
+    """HEAD of the checkout these tests are in, with -dirty as git status says; "unknown"
+    outside a git checkout (an unpacked source tree)."""
+    repo = Path(__file__).resolve().parents[2]
+
+    def git(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            ["git", "-C", str(repo), *args], capture_output=True, text=True, check=False
+        )
+
+    head = git("rev-parse", "HEAD")
+    if head.returncode != 0 or git("ls-files", "--error-unmatch", "pyproject.toml").returncode:
+        return "unknown"
+    dirty = git("status", "--porcelain", "--untracked-files=no").stdout.strip()
+    return head.stdout.strip() + ("-dirty" if dirty else "")
+
+
 def test_provenance() -> None:
     info = provenance("threads: 0\n", {"flags": "-O2"}, 3.0, 4, ranks=2)
     assert info["spinodal_version"] == __version__
-    commit = info["git_commit"]
-    assert commit == "unknown" or re.fullmatch(r"[0-9a-f]{40}(-dirty)?", commit)
+    # Without the engine's commit, the checkout's (the package is imported from it).
+    assert info["git_commit"] == _checkout_commit()
+    # The engine's commit, where it has one, is the run's: the code that computed it.
+    built = provenance("", {"git_commit": "0" * 40 + "-dirty"}, 1.0, 1)
+    assert built["git_commit"] == "0" * 40 + "-dirty"
     assert info["engine_flags"] == "-O2"
     assert info["config_yaml"] == "threads: 0\n"
     assert (info["wall_time_s"], info["threads"], info["ranks"]) == (3.0, 4, 2)

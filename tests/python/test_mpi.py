@@ -1,4 +1,4 @@
-"""One run across MPI ranks (issue 10, docs/mpi.md), through the command line.
+"""One run across MPI ranks (docs/mpi.md), through the command line.
 
 `mpirun -n R spinodal run` must write the run file a serial run writes (diagnostics and
 snapshots at round-off), on 2 and 3 ranks (oversubscribed: the CI machine may have fewer
@@ -25,10 +25,10 @@ import xarray as xr
 import yaml
 
 from spinodal import _engine
-from spinodal.glass import make_glass
-from spinodal.io import write_initial_conditions
-from spinodal.outputs import lock_path
-from spinodal.run import checkpoint_path
+from spinodal.ic.files import write_initial_conditions
+from spinodal.ic.glass import make_glass
+from spinodal.run.checkpoint import checkpoint_path
+from spinodal.run.outputs import lock_path
 
 MPIRUN = shutil.which("mpirun", path=str(Path(sys.executable).parent)) or shutil.which("mpirun")
 pytestmark = pytest.mark.skipif(
@@ -266,7 +266,7 @@ def test_tiny_workflow_runs_a_simulation_across_ranks(tmp_path: Path) -> None:
     config["resolution"]["t_max"] = 0.2
     path = tmp_path / "study.yaml"
     path.write_text(yaml.safe_dump(config))
-    run = "results/runs/N~500/ngb~40/dt~0.005/seed~1/T0~0.6/thermostat~none/tau~inf/run.nc"
+    run = "results/runs/N~500/ngb~40/dt~0.005/seed~1/T0~0.75/thermostat~none/tau~inf/run.nc"
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(repo / "workflow" / "Snakefile")]
     cmd += ["--directory", str(tmp_path), "--configfile", str(path), "--cores", "2", run]
     proc = subprocess.run(

@@ -1,4 +1,4 @@
-"""The initial noise of a run (spinodal.noise, the run section ``noise``): the jitter
+"""The initial noise of a run (spinodal.ic.noise, the run section ``noise``): the jitter
 reaches the requested density scatter, is reproducible by seed, is refused where it
 cannot work, and a run records what it did."""
 
@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from spinodal import noise
-from spinodal.config import ConfigError, load_config
-from spinodal.glass import make_glass
-from spinodal.io import InitialConditions, write_initial_conditions
-from spinodal.run import run
+from spinodal.config.model import ConfigError, load_config
+from spinodal.ic import noise
+from spinodal.ic.conditions import InitialConditions
+from spinodal.ic.files import write_initial_conditions
+from spinodal.ic.glass import make_glass
+from spinodal.run.driver import run
 
 NGB = 64
 

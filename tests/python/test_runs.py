@@ -1,4 +1,4 @@
-"""Runs (issue 3): glass, quench with each thermostat, checkpoint and resume, bad input.
+"""Runs: glass, quench with each thermostat, checkpoint and resume, bad input.
 
 Small scenes (a few hundred particles, N_ngb = 50) so that the file runs in well under a
 minute on two cores.
@@ -14,9 +14,10 @@ import xarray as xr
 import yaml
 from cli_helpers import spinodal_cli, stop_after_checkpoint
 
-from spinodal.glass import make_glass
-from spinodal.io import read_initial_conditions, write_initial_conditions
-from spinodal.run import Run, checkpoint_path
+from spinodal.ic.files import read_initial_conditions, write_initial_conditions
+from spinodal.ic.glass import make_glass
+from spinodal.run.checkpoint import checkpoint_path
+from spinodal.run.driver import Run
 
 N_SMALL = 600
 NGB = 50

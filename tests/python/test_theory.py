@@ -1,4 +1,4 @@
-"""Tests of spinodal.theory: vdW equations of state (eqs. 12-13), spinodal, binodal.
+"""Tests of spinodal.analysis.theory: vdW equations of state (eqs. 12-13), spinodal, binodal.
 
 Every check is against an independent route (finite differences, the equal-area
 integral, the cubic in the volume, 60-digit reference values), so a wrong sign or
@@ -14,7 +14,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from spinodal.theory import (
+from spinodal.analysis.theory import (
     adiabatic_sound_speed_sq,
     binodal,
     binodal_curve,

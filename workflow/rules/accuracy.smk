@@ -1,7 +1,7 @@
 # Work-precision sweeps (spinodal.validation.work_precision) and the stability map
-# (spinodal.validation.stability) of the engine, and the target `accuracy` that copies
-# their figures and tables into
-# docs/accuracy/ with an index:
+# (spinodal.validation.stability) of the engine, and the target `accuracy` that makes
+# their page: their figures and tables with an index, in results/docs/accuracy/ (the
+# target `publish_accuracy` copies it to docs/accuracy/, rules/docs.smk):
 #
 #   nice -n 19 snakemake --cores 2 accuracy            # small budget: 8-11 min of 2 cores
 #   snakemake --report results/accuracy.html accuracy  # the report of these figures
@@ -14,18 +14,6 @@
 
 
 rule work_precision:
-    input:
-        code=package_code(
-            *VALIDATION_WORK_PRECISION,
-            "glass",
-            "io",
-            "analysis",
-            "engine",
-            "config",
-            "config_text",
-            "figures",
-            "figure_style",
-        ),
     output:
         csv=f"{ACCURACY_DIR}/work_precision.csv",
         series=f"{ACCURACY_DIR}/study_timeseries.csv",
@@ -45,6 +33,7 @@ rule work_precision:
         f"results/logs/accuracy/budget~{ACCURACY['budget']}/work_precision.log",
     params:
         engine=ENGINE_ID,
+        code=module_code("spinodal.validation.work_precision"),
     threads: ACCURACY["jobs"]
     resources:
         runtime=ACCURACY_RUNTIME,
@@ -55,8 +44,6 @@ rule work_precision:
 
 
 rule stability_map:
-    input:
-        code=package_code(*VALIDATION_STABILITY, "glass", "io", "analysis", "figures", "figure_style"),
     output:
         csv=f"{STABILITY_DIR}/stability.csv",
         pdf=f"{STABILITY_DIR}/stability_map.pdf",
@@ -71,6 +58,7 @@ rule stability_map:
         f"results/logs/stability/budget~{ACCURACY['stability_budget']}/stability_map.log",
     params:
         engine=ENGINE_ID,
+        code=module_code("spinodal.validation.stability"),
     threads: ACCURACY["jobs"]
     resources:
         runtime=ACCURACY_RUNTIME,

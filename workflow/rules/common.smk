@@ -1,5 +1,5 @@
 # Shared definitions: the grid of runs from the config, paths, run configurations.
-import copy
+import importlib.util
 import json
 import math
 import shutil
@@ -17,17 +17,12 @@ STUDY = "results/study.nc"
 RESOLUTION = config["resolution"]
 GRID = config["grid"]
 
-# Package modules each analysis step runs: an edit reruns that step (and what follows),
-# never a simulation (runs and glasses do not list them).
-_SRC = Path(workflow.basedir).parent / "python" / "spinodal"
-
-
 def installed_engine(checkout):
-    """The identity of the engine the jobs run (``python -m spinodal.identity``, with the
+    """The identity of the engine the jobs run (``python -m spinodal.engine.identity``, with the
     jobs' python); refuses, naming the cause, when it was built from other sources than
     those of ``checkout`` (a .venv not rebuilt after a pull or an edit)."""
     python = shutil.which("python") or sys.executable
-    cmd = [python, "-m", "spinodal.identity", "--source", str(checkout)]
+    cmd = [python, "-m", "spinodal.engine.identity", "--source", str(checkout)]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise WorkflowError(
@@ -44,48 +39,39 @@ ENGINE = installed_engine(Path(workflow.basedir).parent)
 ENGINE_ID = ENGINE["id"]
 
 
-def package_code(*modules):
-    """Paths of the package modules an analysis step runs ("validation/stability" for a
-    module of a subpackage); a name without its file is an error, not a silent skip."""
-    paths = [_SRC / f"{name}.py" for name in modules]
-    missing = [str(p) for p in paths if not p.is_file()]
-    if missing:
-        raise WorkflowError(f"package_code: no such module {', '.join(missing)}")
-    return [str(p) for p in paths]
+def _load_checkout_module(name, source):
+    """A module of the checkout's package loaded from its file (it needs only the standard
+    library and PyYAML), so that the workflow always uses the checkout's code, whatever
+    Python runs Snakemake."""
+    spec = importlib.util.spec_from_file_location(name, source)
+    loaded = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(loaded)
+    return loaded
 
 
-# The validation modules (python/spinodal/validation) each validation step runs.
-VALIDATION_WORK_PRECISION = [
-    f"validation/{m}"
-    for m in ("work_precision", "analytic_cases", "study_observables", "sweep_tools", "riemann")
-]
-VALIDATION_STABILITY = [
-    f"validation/{m}"
-    for m in ("stability", "stability_cells", "stability_plot", "study_observables", "sweep_tools")
-]
+# Every analysis step has the hash of the package code its command executes as a param
+# (spinodal.code_identity: the modules and, through the import graph, all they import):
+# the package is installed editable, so a job runs the checkout's code, and an edit to a
+# module reruns exactly the steps that execute it (Snakemake's params trigger), never a
+# simulation (runs and glasses depend on the engine's identity and their configuration).
+_SRC = Path(workflow.basedir).parent / "python" / "spinodal"
+_CODE = _load_checkout_module("_spinodal_code_identity", _SRC / "code_identity.py")
+# The grid of runs and every run configuration (spinodal.run.grid).
+GRID_CONFIGS = _load_checkout_module("_spinodal_run_grid", _SRC / "run" / "grid.py")
+fmt = GRID_CONFIGS.fmt
+# The command line runs every command through these; each command's own modules are
+# imported inside the function that runs it, so they are named per step.
+_CLI = ("spinodal.cli.__main__", "spinodal.cli.main", "spinodal.cli.study")
 
 
-def fmt(value):
-    """A number as written in paths: 0.8 -> "0.8", 1e-4 -> "0.0001", inf -> "inf"."""
-    value = float(value)
-    return "inf" if math.isinf(value) else format(value, "g")
+def command_code(*modules):
+    """The code hash of a ``spinodal`` command that runs ``modules``."""
+    return _CODE.code_hash(*modules, shallow=_CLI, root=_SRC)
 
 
-def scenes():
-    """Every run of the study: dicts of the path values seed, T0, thermostat, tau."""
-    out = []
-    for seed in config["seeds"]:
-        for T0 in GRID["T0"]:
-            points = [("timescale", fmt(tau)) for tau in GRID["tau"]]
-            if GRID["pt"]:
-                points.append(("none", "inf"))
-            if GRID["st"]:
-                points.append(("scaling", "0"))
-            for thermostat, tau in points:
-                out.append(
-                    {"seed": seed, "T0": fmt(T0), "thermostat": thermostat, "tau": tau}
-                )
-    return out
+def module_code(*modules):
+    """The code hash of ``python -m MODULE``."""
+    return _CODE.code_hash(*modules, root=_SRC)
 
 
 RES_DIR = "N~{}/ngb~{}/dt~{}".format(
@@ -100,7 +86,7 @@ def run_file(scene, name="run.nc"):
     )
 
 
-RUNS = [run_file(s) for s in scenes()]
+RUNS = [run_file(s) for s in GRID_CONFIGS.scenes(config)]
 
 
 def _nearest(values, target):
@@ -115,69 +101,24 @@ def _in(value, values):
 FIG_T0 = _nearest(GRID["T0"], config["figures"]["T0"])
 FIG1_RUNS = [
     run_file(s)
-    for s in scenes()
+    for s in GRID_CONFIGS.scenes(config)
     if math.isclose(float(s["T0"]), float(FIG_T0))
     and _in(s["T0"], config["output"]["snapshots"]["T0"])
 ]
 
 
-def deep_merge(base, extra):
-    """base updated by extra, recursively for mappings (extra wins)."""
-    out = copy.deepcopy(base)
-    for key, value in (extra or {}).items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = deep_merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
-def _matches(match, point):
-    for key, want in match.items():
-        have = point[key]
-        if key == "thermostat" or key == "seed":
-            if str(have) != str(want):
-                return False
-        elif not math.isclose(float(have), float(want)):
-            return False
-    return True
-
-
 def run_config(wildcards):
-    """The run YAML (docs/config.md) of one run, from the study config and its path."""
-    T0 = float(wildcards.T0)
-    thermostat = {"kind": wildcards.thermostat, "T0": T0}
-    if wildcards.thermostat == "timescale":
-        thermostat["tau"] = float(wildcards.tau)
-    t_max = float(RESOLUTION["t_max"])
-    snaps = config["output"]["snapshots"]
-    times = [float(s) for s in snaps["times"]] if _in(T0, snaps["T0"]) else []
-    cfg = {
-        "sph": {"n_ngb": int(wildcards.ngb)},
-        "conduction": {"kappa0": float(config["physics"]["kappa0"])},
-        "thermostat": thermostat,
-        "quench": {"T0": T0},
-        "time": {"dt_max": float(wildcards.dt), "t_max": t_max},
-        "output": {
-            "interval": float(config["output"]["interval"]),
-            "histogram_bins": int(config["output"]["histogram_bins"]),
-            "snapshots": times,
-        },
-    }
-    cfg = deep_merge(cfg, config["run"])
-    point = {
-        "T0": T0,
-        "thermostat": wildcards.thermostat,
-        "tau": {"none": math.inf, "scaling": 0.0}.get(wildcards.thermostat, thermostat.get("tau")),
-        "seed": wildcards.seed,
-    }
-    for override in config["overrides"]:
-        if _matches(override.get("match", {}), point):
-            cfg = deep_merge(cfg, override["run"])
-    # snapshot times beyond the run's end (after overrides) are dropped
-    end = float(cfg["time"]["t_max"])
-    cfg["output"]["snapshots"] = [s for s in cfg["output"]["snapshots"] if s <= end]
-    return cfg
+    """The run configuration (docs/config.md) of one run, from the study config and its
+    path (spinodal.run.grid.study_run_config)."""
+    return GRID_CONFIGS.study_run_config(
+        config,
+        T0=wildcards.T0,
+        thermostat=wildcards.thermostat,
+        tau=wildcards.tau,
+        seed=wildcards.seed,
+        n_ngb=wildcards.ngb,
+        dt_max=wildcards.dt,
+    )
 
 
 # One run across MPI ranks (docs/mpi.md): with mpi.ranks > 1 every simulation is an MPI
@@ -215,8 +156,8 @@ def run_priority(wildcards):
 
 def run_config_yaml(wildcards):
     """The run configuration of one run as YAML text (written by a shell job)."""
-    header = "# Run configuration generated by the workflow from the study config.\n"
-    return header + yaml.safe_dump(run_config(wildcards), sort_keys=True)
+    header = "Run configuration generated by the workflow from the study config."
+    return GRID_CONFIGS.run_yaml(run_config(wildcards), header)
 
 
 # The work-precision sweeps and the stability map (rules/accuracy.smk, target `accuracy`,
@@ -229,7 +170,10 @@ ACCURACY.setdefault("stability_budget", ACCURACY["budget"])
 ACCURACY_PROBLEMS = ["sod", "sound", "conduction", "thermostat", "study"]
 ACCURACY_DIR = "results/accuracy/budget~{}".format(ACCURACY["budget"])
 STABILITY_DIR = "results/stability/budget~{}".format(ACCURACY["stability_budget"])
-DOCS_ACCURACY = "docs/accuracy"
+# Pages for docs/ are generated whole into results/docs/<page>/ (rules/docs.smk publishes
+# them): no rule but the publishing one writes into the tracked docs/.
+PAGES = "results/docs"
+DOCS_ACCURACY = f"{PAGES}/accuracy"
 ACCURACY_GLASSES = "results/accuracy/glasses"
 STABILITY_GLASSES = "results/stability/glasses"
 # minutes of a sweep as a cluster job (the SLURM profile's default is 30)
@@ -257,7 +201,7 @@ def work_precision_file(problem, ext):
     return f"{ACCURACY_DIR}/work_precision_{problem}.{ext}"
 
 
-# What the target `accuracy` copies into docs/accuracy/ (under the same names).
+# What the target `accuracy` puts into its page, results/docs/accuracy/ (same names).
 ACCURACY_DOC_FIGURES = [work_precision_file(p, "png") for p in ACCURACY_PROBLEMS] + [
     f"{STABILITY_DIR}/stability_map.png"
 ]

@@ -10,7 +10,6 @@ for figure in FIGURES:
         input:
             study=STUDY,
             runs=FIG1_RUNS if figure == "fig1" else [],
-            code=package_code("figures", "figure_style", "tables", "fits", "theory", "analysis", "study"),
         output:
             pdf=f"results/figures/{figure}.pdf",
             png=report(
@@ -24,6 +23,7 @@ for figure in FIGURES:
         params:
             name=figure,
             T0=FIG_T0,
+            code=command_code("spinodal.paper.figures"),
         conda:
             "../envs/spinodal.yaml"
         shell:

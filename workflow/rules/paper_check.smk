@@ -2,7 +2,7 @@
 # study of the model choices (target `model_study`), from config/paper_check.yaml; not
 # part of `all`. The runs reuse the study's glass rule; each run is one job on
 # `threads` cores. Tables and figures go to results/paper_check/ and, by the targets,
-# to docs/paper_check/.
+# to the page results/docs/paper_check/ (`publish_paper_check` copies it to docs/).
 
 rule paper_check_run_config:
     output:
@@ -46,11 +46,12 @@ rule paper_check_run:
 rule paper_check_reduce:
     input:
         runs=lambda w: pc_runs(w.variant, w.part),
-        code=package_code("study", "io"),
     output:
         f"{PC_DIR}/{{part}}/variant~{{variant}}/study.nc",
     wildcard_constraints:
         part="check|model_study",
+    params:
+        code=command_code("spinodal.analysis.study"),
     log:
         f"results/logs/paper_check/{{part}}/variant~{{variant}}/reduce.log",
     localrule: True
@@ -63,12 +64,13 @@ rule paper_check_reduce:
 rule paper_check_table:
     input:
         study=f"{PC_DIR}/{{part}}/variant~{{variant}}/study.nc",
-        code=package_code("validation/paper_check", "fits", "study"),
     output:
         md=f"{PC_DIR}/{{part}}/variant~{{variant}}/paper_check.md",
         csv=f"{PC_DIR}/{{part}}/variant~{{variant}}/paper_check.csv",
     wildcard_constraints:
         part="check|model_study",
+    params:
+        code=module_code("spinodal.validation.paper_check"),
     log:
         f"results/logs/paper_check/{{part}}/variant~{{variant}}/table.log",
     localrule: True
@@ -81,12 +83,13 @@ rule paper_check_table:
 rule paper_check_figure:
     input:
         study=f"{PC_DIR}/check/variant~{PC_CHECK}/study.nc",
-        code=package_code("figures", "figure_style", "tables", "fits", "theory", "analysis", "study"),
     output:
         pdf=f"{PC_DIR}/check/figures/{{figure}}.pdf",
         png=f"{PC_DIR}/check/figures/{{figure}}.png",
     wildcard_constraints:
         figure="|".join(PC_FIGURES),
+    params:
+        code=command_code("spinodal.paper.figures"),
     log:
         f"results/logs/paper_check/figures/{{figure}}.log",
     localrule: True
@@ -123,10 +126,10 @@ rule model_study:
         tables=expand(
             f"{PC_DIR}/model_study/variant~{{variant}}/paper_check.csv", variant=PC_VARIANTS
         ),
-        code=package_code("validation/paper_check"),
     output:
         f"{PC_DOCS}/model_study.md",
     params:
+        code=module_code("spinodal.validation.paper_check"),
         variants=" ".join(
             f"{v}={PC_DIR}/model_study/variant~{v}/paper_check.csv" for v in PC_VARIANTS
         ),

@@ -7,21 +7,13 @@ PC_CONFIG = config.get(
 )
 PAPER_CHECK = yaml.safe_load(Path(PC_CONFIG).read_text(encoding="utf-8"))
 PC_DIR = "results/paper_check"
-PC_DOCS = "docs/paper_check"
+PC_DOCS = f"{PAGES}/paper_check"
 PC_FIGURES = ["fig3", "fig6", "fig7"]
 
 
 def _couplings(scene):
     """(thermostat kind, tau path value) of every coupling of a scene."""
-    out = []
-    for c in scene["couplings"]:
-        if c == "ST":
-            out.append(("scaling", "0"))
-        elif c == "PT":
-            out.append(("none", "inf"))
-        else:
-            out.append(("timescale", fmt(c)))
-    return out
+    return [GRID_CONFIGS.coupling_of(c) for c in scene["couplings"]]
 
 
 def pc_seeds(variant, part):
@@ -50,22 +42,18 @@ def pc_runs(variant, part):
 
 
 def pc_run_config_yaml(wildcards):
-    """The run YAML of one paper-check run: run settings, variant, scene."""
-    T0 = float(wildcards.T0)
-    thermostat = {"kind": wildcards.thermostat, "T0": T0}
-    if wildcards.thermostat == "timescale":
-        thermostat["tau"] = float(wildcards.tau)
-    cfg = {
-        "sph": {"n_ngb": int(PAPER_CHECK["n_ngb"])},
-        "conduction": {"kappa0": float(PAPER_CHECK["kappa0"])},
-        "thermostat": thermostat,
-        "quench": {"T0": T0},
-        "time": {"t_max": float(wildcards.t_max)},
-    }
-    cfg = deep_merge(cfg, PAPER_CHECK["run"])
-    cfg = deep_merge(cfg, PAPER_CHECK["variants"][wildcards.variant])
-    header = f"# Paper-check run, variant {wildcards.variant} (config/paper_check.yaml).\n"
-    return header + yaml.safe_dump(cfg, sort_keys=True)
+    """The run YAML of one paper-check run: run settings, variant, scene
+    (spinodal.run.grid.paper_check_run_config)."""
+    cfg = GRID_CONFIGS.paper_check_run_config(
+        PAPER_CHECK,
+        variant=wildcards.variant,
+        T0=wildcards.T0,
+        thermostat=wildcards.thermostat,
+        tau=wildcards.tau,
+        t_max=wildcards.t_max,
+    )
+    header = f"Paper-check run, variant {wildcards.variant} (config/paper_check.yaml)."
+    return GRID_CONFIGS.run_yaml(cfg, header)
 
 
 PC_GLASS = "results/glass/N~{}/ngb~{}/seed~{{seed}}/glass.nc".format(

@@ -1,14 +1,15 @@
-# Every run of the study reduced into one xarray dataset (spinodal.study).
+# Every run of the study reduced into one xarray dataset (spinodal.analysis.study).
 
 
 rule reduce:
     input:
         runs=RUNS,
-        code=package_code("study", "io"),
     output:
         STUDY,
     log:
         "results/logs/reduce.log",
+    params:
+        code=command_code("spinodal.analysis.study"),
     conda:
         "../envs/spinodal.yaml"
     shell:

@@ -9,7 +9,6 @@ for table in TABLES:
         localrule: True
         input:
             study=STUDY,
-            code=package_code("tables", "fits", "study"),
         output:
             csv=f"results/tables/{table}.csv",
             md=f"results/tables/{table}.md",
@@ -23,6 +22,7 @@ for table in TABLES:
             f"results/logs/tables/{table}.log",
         params:
             name=table,
+            code=command_code("spinodal.paper.tables"),
         conda:
             "../envs/spinodal.yaml"
         shell:

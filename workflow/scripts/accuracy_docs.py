@@ -1,4 +1,4 @@
-"""docs/accuracy/: the work-precision and stability figures and tables, and an index.
+"""The accuracy page: the work-precision and stability figures and tables, and an index.
 
 Run by the rule ``accuracy`` (workflow/rules/accuracy.smk): copies every input to the
 output of the same position and writes ``index.md`` (what each file is, the commands

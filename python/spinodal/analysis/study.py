@@ -41,7 +41,8 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from spinodal.io import atomic_output
+from spinodal._version import __version__
+from spinodal.io.atomic import atomic_output
 
 __all__ = [
     "THERMOSTAT_LABELS",
@@ -68,7 +69,7 @@ _PER_RUN_ATTRS = {
     "thermostat_kind",
     "seed",
 }
-#: Run-file attributes naming the engine that made a run (spinodal.identity); the study
+#: Run-file attributes naming the engine that made a run (spinodal.engine.identity); the study
 #: keeps each as a global attribute, listing the distinct values when runs differ.
 _ENGINE_ATTRS = (
     "engine_id",
@@ -291,34 +292,49 @@ def _diagnostic_names(runs: list[_Run]) -> list[str]:
     return names
 
 
-def _build(runs: list[_Run]) -> tuple[xr.Dataset, dict[str, dict[str, Any]]]:
-    """The study dataset and its netCDF encoding."""
-    interval, edges = _check_common(runs)
-    T0s = np.array(sorted({r.T0 for r in runs}), dtype=float)
-    taus = np.array(sorted({r.tau for r in runs}), dtype=float)
-    seeds = np.array(sorted({r.seed for r in runs}), dtype=np.int64)
-    with_seed = seeds.size > 1
-    index = {r.path: _time_index(r, interval) for r in runs}
-    ks = np.unique(np.concatenate(list(index.values())))
-    t = np.round(ks * interval, 12)
-    k_pos = {int(k): i for i, k in enumerate(ks)}
+@dataclass(frozen=True)
+class _Grid:
+    """The study's grid of runs: T0 x tau (x seed, with several glass seeds)."""
 
-    grid_dims = ["T0", "tau", *(["seed"] if with_seed else [])]
-    grid_shape = [T0s.size, taus.size, *([seeds.size] if with_seed else [])]
+    T0s: np.ndarray
+    taus: np.ndarray
+    seeds: np.ndarray
 
-    def cell(r: _Run) -> tuple[int, ...]:
-        where = (int(np.searchsorted(T0s, r.T0)), int(np.searchsorted(taus, r.tau)))
-        return (*where, int(np.searchsorted(seeds, r.seed))) if with_seed else where
+    @classmethod
+    def of(cls, runs: list[_Run]) -> _Grid:
+        return cls(
+            np.array(sorted({r.T0 for r in runs}), dtype=float),
+            np.array(sorted({r.tau for r in runs}), dtype=float),
+            np.array(sorted({r.seed for r in runs}), dtype=np.int64),
+        )
 
+    @property
+    def with_seed(self) -> bool:
+        return self.seeds.size > 1
+
+    @property
+    def dims(self) -> list[str]:
+        return ["T0", "tau", *(["seed"] if self.with_seed else [])]
+
+    @property
+    def shape(self) -> list[int]:
+        return [self.T0s.size, self.taus.size, *([self.seeds.size] if self.with_seed else [])]
+
+    def cell(self, r: _Run) -> tuple[int, ...]:
+        where = (int(np.searchsorted(self.T0s, r.T0)), int(np.searchsorted(self.taus, r.tau)))
+        return (*where, int(np.searchsorted(self.seeds, r.seed))) if self.with_seed else where
+
+
+def _coords(runs: list[_Run], grid: _Grid, t: np.ndarray) -> dict[str, Any]:
     labels = []
-    for tau in taus:
+    for tau in grid.taus:
         kinds = {THERMOSTAT_LABELS[r.kind] for r in runs if r.tau == tau}
         labels.append(kinds.pop() if len(kinds) == 1 else "timescale")
     coords: dict[str, Any] = {
-        "T0": ("T0", T0s, {"units": "temperature", "long_name": "heat-bath temperature T0"}),
+        "T0": ("T0", grid.T0s, {"units": "temperature", "long_name": "heat-bath temperature T0"}),
         "tau": (
             "tau",
-            taus,
+            grid.taus,
             {
                 "units": "time",
                 "long_name": "thermostat relaxation time (0: scaling thermostat ST, "
@@ -332,45 +348,57 @@ def _build(runs: list[_Run]) -> tuple[xr.Dataset, dict[str, dict[str, Any]]]:
         ),
         "t": ("t", t, {"units": "time", "long_name": "simulation time"}),
     }
-    if with_seed:
-        coords["seed"] = ("seed", seeds, {"long_name": "glass seed (replica)"})
+    if grid.with_seed:
+        coords["seed"] = ("seed", grid.seeds, {"long_name": "glass seed (replica)"})
     else:
-        coords["seed"] = ((), int(seeds[0]), {"long_name": "glass seed"})
+        coords["seed"] = ((), int(grid.seeds[0]), {"long_name": "glass seed"})
+    for r in runs:  # coordinates of the extra dims (the histogram bin centres)
+        for dim in r.ds.dims:
+            if dim not in ("t", "xyz") and dim in r.ds.coords and dim not in coords:
+                coords[str(dim)] = (dim, r.ds[dim].values, dict(r.ds[dim].attrs))
+    return coords
 
+
+def _diagnostic_vars(
+    runs: list[_Run], grid: _Grid, interval: float
+) -> tuple[np.ndarray, dict[str, Any], dict[str, dict[str, Any]]]:
+    """The study's times, every diagnostic on the grid (NaN where a run has none), and
+    their encoding."""
+    index = {r.path: _time_index(r, interval) for r in runs}
+    ks = np.unique(np.concatenate(list(index.values())))
+    k_pos = {int(k): i for i, k in enumerate(ks)}
     data_vars: dict[str, Any] = {}
     encoding: dict[str, dict[str, Any]] = {}
     for name in _diagnostic_names(runs):
         template = next(r.ds[name] for r in runs if name in r.ds)
         extra_dims = [d for d in template.dims if d != "t"]
         extra_shape = [template.sizes[d] for d in extra_dims]
-        arr = np.full((*grid_shape, ks.size, *extra_shape), np.nan)
+        arr = np.full((*grid.shape, ks.size, *extra_shape), np.nan)
         for r in runs:
             if name not in r.ds:
                 continue
             values = r.ds[name].transpose("t", *extra_dims).values
             rows = [k_pos[int(k)] for k in index[r.path]]
-            arr[(*cell(r), rows)] = values
-        data_vars[name] = ([*grid_dims, "t", *extra_dims], arr, dict(template.attrs))
+            arr[(*grid.cell(r), rows)] = values
+        data_vars[name] = ([*grid.dims, "t", *extra_dims], arr, dict(template.attrs))
         enc: dict[str, Any] = {"zlib": True, "complevel": 4}
         if np.issubdtype(template.dtype, np.integer):
             enc.update(dtype="int32" if template.dtype.itemsize <= 4 else "int64", _FillValue=-1)
         else:
             enc["_FillValue"] = np.nan
         encoding[name] = enc
-    for r in runs:  # coordinates of the extra dims (the histogram bin centres)
-        for dim in r.ds.dims:
-            if dim not in ("t", "xyz") and dim in r.ds.coords and dim not in coords:
-                coords[str(dim)] = (dim, r.ds[dim].values, dict(r.ds[dim].attrs))
-    if edges is not None:
-        data_vars["rho_bin_edges"] = (list(edges.dims), edges.values, dict(edges.attrs))
+    return np.round(ks * interval, 12), data_vars, encoding
 
-    exists = np.zeros(grid_shape, dtype=bool)
-    paths = np.full(grid_shape, "", dtype=object)
-    configs = np.full(grid_shape, "", dtype=object)
-    attrs_json = np.full(grid_shape, "", dtype=object)
-    wall = np.full(grid_shape, np.nan)
+
+def _run_vars(runs: list[_Run], grid: _Grid) -> dict[str, Any]:
+    """Per grid point: whether a run exists, its file, configuration, attributes, wall time."""
+    exists = np.zeros(grid.shape, dtype=bool)
+    paths = np.full(grid.shape, "", dtype=object)
+    configs = np.full(grid.shape, "", dtype=object)
+    attrs_json = np.full(grid.shape, "", dtype=object)
+    wall = np.full(grid.shape, np.nan)
     for r in runs:
-        c = cell(r)
+        c = grid.cell(r)
         exists[c] = True
         paths[c] = str(r.path)
         configs[c] = str(r.ds.attrs.get("config_yaml", ""))
@@ -378,16 +406,22 @@ def _build(runs: list[_Run]) -> tuple[xr.Dataset, dict[str, dict[str, Any]]]:
             {k: _json_value(v) for k, v in r.ds.attrs.items()}, sort_keys=True
         )
         wall[c] = float(r.ds.attrs.get("wall_time_s", np.nan))
-    data_vars["run_exists"] = (grid_dims, exists, {"long_name": "a run exists at this point"})
-    data_vars["run_path"] = (grid_dims, paths, {"long_name": "run file (snapshots live there)"})
-    data_vars["config_yaml"] = (grid_dims, configs, {"long_name": "full run configuration"})
-    data_vars["run_attrs"] = (
-        grid_dims,
-        attrs_json,
-        {"long_name": "global attributes (provenance) of the run file, as JSON"},
-    )
-    data_vars["wall_time_s"] = (grid_dims, wall, {"units": "s", "long_name": "run wall time"})
+    dims = grid.dims
+    return {
+        "run_exists": (dims, exists, {"long_name": "a run exists at this point"}),
+        "run_path": (dims, paths, {"long_name": "run file (snapshots live there)"}),
+        "config_yaml": (dims, configs, {"long_name": "full run configuration"}),
+        "run_attrs": (
+            dims,
+            attrs_json,
+            {"long_name": "global attributes (provenance) of the run file, as JSON"},
+        ),
+        "wall_time_s": (dims, wall, {"units": "s", "long_name": "run wall time"}),
+    }
 
+
+def _study_attrs(runs: list[_Run], interval: float) -> dict[str, Any]:
+    """The attributes every run shares, the engines, and the study's own."""
     common: dict[str, Any] = {}
     first = runs[0].ds.attrs
     for key, value in first.items():
@@ -399,9 +433,7 @@ def _build(runs: list[_Run]) -> tuple[xr.Dataset, dict[str, dict[str, Any]]]:
         values = sorted({str(r.ds.attrs[key]) for r in runs if key in r.ds.attrs})
         if key not in common and values:
             common[key] = ", ".join(values)
-    from spinodal import __version__
-
-    attrs = {
+    return {
         **common,
         "title": "Spinodal study: runs of a T0 x tau grid (Puetz & Nielaba, PRE 94, 022616)",
         "source": "spinodal reduce",
@@ -410,7 +442,19 @@ def _build(runs: list[_Run]) -> tuple[xr.Dataset, dict[str, dict[str, Any]]]:
         "n_runs": len(runs),
         "output_interval": interval,
     }
-    ds = xr.Dataset(data_vars=data_vars, coords=coords, attrs=attrs)
+
+
+def _build(runs: list[_Run]) -> tuple[xr.Dataset, dict[str, dict[str, Any]]]:
+    """The study dataset and its netCDF encoding."""
+    interval, edges = _check_common(runs)
+    grid = _Grid.of(runs)
+    t, data_vars, encoding = _diagnostic_vars(runs, grid, interval)
+    if edges is not None:
+        data_vars["rho_bin_edges"] = (list(edges.dims), edges.values, dict(edges.attrs))
+    data_vars.update(_run_vars(runs, grid))
+    ds = xr.Dataset(
+        data_vars=data_vars, coords=_coords(runs, grid, t), attrs=_study_attrs(runs, interval)
+    )
     if "xyz" in ds.dims:
         ds = ds.assign_coords(xyz=("xyz", np.array(["x", "y", "z"], dtype=object)))
     for name in ("run_path", "config_yaml", "run_attrs"):
@@ -448,7 +492,7 @@ def reduce_runs(
     files are the same grid point, the runs differ in resolution (``n_particles``,
     ``n_ngb``, ``dt_max``), output interval or histogram bins, an output time is off
     the common grid, or, unless ``allow_mixed_engines``, the runs were made by different
-    engines (attribute ``engine_id``, see :mod:`spinodal.identity`). Returns the dataset
+    engines (attribute ``engine_id``, see :mod:`spinodal.engine.identity`). Returns the dataset
     as written.
     """
     paths = [Path(p) for p in run_paths]
@@ -470,7 +514,7 @@ def open_study(path: str | os.PathLike[str] = "results/study.nc") -> xr.Dataset:
     workflow may rewrite it while the dataset is in use. Examples::
 
         import numpy as np
-        from spinodal.study import open_study
+        from spinodal.analysis.study import open_study
 
         ds = open_study()                                    # results/study.nc
         ds.xi_l.sel(T0=0.8, tau=np.inf)                      # a curve: PT at T0 = 0.8

@@ -1,5 +1,5 @@
 """The command line: ``spinodal glass``, ``spinodal run``, ``spinodal bench`` and the study
-commands (``reduce``, ``figure``, ``table``, from :mod:`spinodal.cli_study`).
+commands (``reduce``, ``figure``, ``table``, from :mod:`spinodal.cli.study`).
 
 Every command checks its input before doing any work and exits with status 2 and a
 message naming the bad parameter; a run stopped by a signal exits with 128 + the signal
@@ -9,15 +9,14 @@ number after writing its checkpoint, a numerical failure with status 3.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 
 def _glass(args: argparse.Namespace) -> int:
-    from spinodal.glass import make_glass
-    from spinodal.io import write_initial_conditions
-    from spinodal.outputs import check_writable
+    from spinodal.ic.files import write_initial_conditions
+    from spinodal.ic.glass import make_glass
+    from spinodal.run.outputs import check_writable
 
     check_writable(args.out)  # before the relaxation, not after it
     try:
@@ -44,14 +43,14 @@ def _glass(args: argparse.Namespace) -> int:
 
 
 def _engine_error() -> type[Exception]:
-    from spinodal.engine import NumericalError
+    from spinodal.engine.params import NumericalError
 
     return NumericalError
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spinodal.engine import NumericalError
-    from spinodal.run import Run, RunInterrupted
+    from spinodal.engine.params import NumericalError
+    from spinodal.run.driver import Run, RunInterrupted
 
     runner = Run(args.config, args.ic, args.out, threads=args.threads, restart=args.restart)
     try:
@@ -70,9 +69,10 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _abort_other_ranks(code: int, traceback: bool = False) -> None:
-    """Across MPI ranks, a failure on one rank ends the job (spinodal.mpi): the other ranks
+    """Across MPI ranks, a failure on one rank ends the job (spinodal.engine.mpi): the other ranks
     would otherwise wait for this one forever."""
-    from spinodal import _engine, mpi
+    from spinodal import _engine
+    from spinodal.engine import mpi
 
     if not mpi.distributed():
         return
@@ -84,44 +84,13 @@ def _abort_other_ranks(code: int, traceback: bool = False) -> None:
     _engine.abort_mpi(code)
 
 
-def _bench(args: argparse.Namespace) -> int:
-    from spinodal import bench_mpi, mpi
-    from spinodal.bench import bench, bench_initial_conditions
-
-    if args.ranks < 1:
-        raise ValueError(f"ranks: must be >= 1 (got {args.ranks})")
-    if args.ranks > 1 and not mpi.distributed():
-        # The cached particles first (one writer), then the MPI job (spinodal.bench_mpi).
-        bench_initial_conditions(
-            args.n, args.ngb, args.seed, args.threads, args.lattice, args.tile, args.state
-        )
-        return bench_mpi.launch(args.ranks, args.threads, sys.argv[sys.argv.index("bench") + 1 :])
-    result = bench(
-        n=args.n,
-        n_ngb=args.ngb,
-        threads=args.threads,
-        steps=args.steps,
-        physics=args.physics,
-        seed=args.seed,
-        lattice=args.lattice,
-        tile=args.tile,
-        state=args.state,
-        dt_max=args.dt_max,
-        conduction=args.conduction,
-        ranks=args.ranks,
-    )
-    if result is not None:  # rank 0 of an MPI job, or a serial benchmark
-        print(json.dumps(result))
-    return 0
-
-
 def version_text() -> str:
-    """The package version and the installed engine's identity (spinodal.identity)."""
-    from spinodal import __version__
+    """The package version and the installed engine's identity (spinodal.engine.identity)."""
+    from spinodal._version import __version__
 
     lines = [f"spinodal {__version__}"]
     try:
-        from spinodal.identity import engine_identity, stale_engine
+        from spinodal.engine.identity import engine_identity, stale_engine
 
         info = engine_identity()
     except ImportError as err:  # the pure-Python parts work without the engine
@@ -180,63 +149,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.set_defaults(func=_run)
 
-    b = sub.add_parser("bench", help="cost per particle-step of the engine (one JSON line)")
-    b.add_argument("--n", type=int, default=32768)
-    b.add_argument("--ngb", type=int, default=250)
-    b.add_argument("--threads", type=int, default=1)
-    b.add_argument("--steps", type=int, default=20)
-    b.add_argument(
-        "--ranks",
-        type=int,
-        default=1,
-        help="MPI ranks of one run (started with mpirun; docs/mpi.md): adds communication, "
-        "halo volume and imbalance to the record",
-    )
-    b.add_argument("--seed", type=int, default=1)
-    b.add_argument(
-        "--lattice", action="store_true", help="jittered lattice instead of a glass (large N)"
-    )
-    b.add_argument(
-        "--tile",
-        type=int,
-        default=1,
-        help="large N: tile³ copies of the cached glass (or, with --state demixed, of the "
-        "cached demixed state) of N / tile³ particles",
-    )
-    b.add_argument(
-        "--state",
-        default="glass",
-        choices=["glass", "demixed"],
-        help="glass: right after the quench; demixed: the quench run on to half the mass "
-        "liquid (made once, cached in results/bench/states)",
-    )
-    b.add_argument(
-        "--dt-max", type=float, default=5e-3, help="largest step (default 5e-3, the study's)"
-    )
-    b.add_argument(
-        "--conduction",
-        default="automatic",
-        choices=["automatic", "rkl2", "explicit"],
-        help="conduction integrator (default automatic: RKL2 where explicit conduction "
-        "would limit the step)",
-    )
-    b.add_argument(
-        "--physics",
-        default="all",
-        choices=[
-            "all",
-            "no-conduction",
-            "no-viscosity",
-            "no-thermostat",
-            "hydro-only",
-            "repulsive-viscosity",
-        ],
-        help="which modules are on (default all)",
-    )
-    b.set_defaults(func=_bench)
+    try:  # the benchmark suite needs the compiled engine
+        from spinodal.benchmarks.cli import register as register_bench
+    except ImportError:  # pragma: no cover - no engine, no benchmarks
+        register_bench = None
+    if register_bench is not None:
+        register_bench(sub)
 
     try:
-        from spinodal import cli_study
+        from spinodal.cli import study as cli_study
     except ImportError:  # pragma: no cover - the study commands are optional
         cli_study = None
     if cli_study is not None:

@@ -1,13 +1,13 @@
 """Study subcommands of the ``spinodal`` command line: reduce, figure, table.
 
-``spinodal.cli`` calls :func:`register` to add them:
+:mod:`spinodal.cli.main` calls :func:`register` to add them:
 
-- ``spinodal reduce RUN.nc ... --out STUDY.nc``: the study dataset (:mod:`spinodal.study`);
+- ``spinodal reduce RUN.nc ... --out STUDY.nc``: the study dataset (:mod:`spinodal.analysis.study`);
 - ``spinodal figure NAME --study STUDY.nc [--runs RUN.nc ...] [--T0 0.8] --out FILE.pdf``:
-  one of the paper's figures (``fig1`` ... ``fig9``, :mod:`spinodal.figures`) as PDF and
+  one of the paper's figures (``fig1`` ... ``fig9``, :mod:`spinodal.paper.figures`) as PDF and
   as PNG beside it;
 - ``spinodal table NAME --study STUDY.nc --out FILE.csv``: Table I or II (``table1``,
-  ``table2``, :mod:`spinodal.tables`) as CSV and as Markdown beside it.
+  ``table2``, :mod:`spinodal.paper.tables`) as CSV and as Markdown beside it.
 
 Each prints the files it wrote to stderr and returns 0; a bad input gives a one-line
 message and exit status 2.
@@ -39,7 +39,7 @@ _TABLE_HELP = {
 
 
 def _reduce(args: argparse.Namespace) -> int:
-    from spinodal.study import reduce_runs
+    from spinodal.analysis.study import reduce_runs
 
     try:
         ds = reduce_runs(args.runs, args.out, allow_mixed_engines=args.allow_mixed_engines)
@@ -52,8 +52,8 @@ def _reduce(args: argparse.Namespace) -> int:
 
 
 def _figure(args: argparse.Namespace) -> int:
-    from spinodal.figures import make_figure, save_figure
-    from spinodal.study import open_study
+    from spinodal.analysis.study import open_study
+    from spinodal.paper.figures import make_figure, save_figure
 
     try:
         ds = open_study(args.study)
@@ -67,8 +67,8 @@ def _figure(args: argparse.Namespace) -> int:
 
 
 def _table(args: argparse.Namespace) -> int:
-    from spinodal.study import open_study
-    from spinodal.tables import write_table
+    from spinodal.analysis.study import open_study
+    from spinodal.paper.tables import write_table
 
     try:
         ds = open_study(args.study)

@@ -38,7 +38,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from spinodal.config_text import CHECK_ERROR, format_error, reference_markdown
+from spinodal.config.text import CHECK_ERROR, format_error, reference_markdown
 
 __all__ = [
     "CheckpointConfig",
@@ -476,7 +476,3 @@ def check_against_initial_conditions(config: RunConfig, rho0: float) -> None:
 def config_reference_markdown() -> str:
     """The configuration reference (``docs/config.md``), generated from the models."""
     return reference_markdown(RunConfig)
-
-
-if __name__ == "__main__":
-    print(config_reference_markdown(), end="")

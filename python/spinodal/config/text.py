@@ -173,7 +173,7 @@ def reference_markdown(root: type[BaseModel]) -> str:
     lines = [
         "# Run configuration reference",
         "",
-        "<!-- Generated from python/spinodal/config.py by",
+        "<!-- Generated from python/spinodal/config/model.py by",
         "     `python -m spinodal.config > docs/config.md`; do not edit. -->",
         "",
         "`spinodal run CONFIG.yaml` reads a YAML file of the sections below. Every key is",

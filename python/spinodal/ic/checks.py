@@ -4,11 +4,11 @@ Two stages, both before any work:
 
 - :func:`check_file_variables`, :func:`check_arrays`, :func:`check_dims`,
   :func:`check_box` and :func:`wrap_into_box` (called by
-  :func:`spinodal.io.read_initial_conditions` and
-  :func:`~spinodal.io.write_initial_conditions`): the schema (dims, shapes, ``box_size``),
+  :func:`spinodal.ic.files.read_initial_conditions` and
+  :func:`~spinodal.ic.files.write_initial_conditions`): the schema (dims, shapes, ``box_size``),
   finite values, masses > 0, particles inside the box (wrapped, and counted), no two
   particles at exactly the same position. These need only the file.
-- :func:`check_for_run` (called by :class:`spinodal.run.Run`): what depends on the run
+- :func:`check_for_run` (called by :class:`spinodal.run.driver.Run`): what depends on the run
   configuration: N >= sph.n_ngb, the SPH density at t = 0 below 1/b, and T > 0 at t = 0.
 
 The SPH density at t = 0 is the engine's own (the same kernel, h solve and neighbour
@@ -35,15 +35,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from spinodal.io.schema import IC_VARIABLES
+
 if TYPE_CHECKING:
     import netCDF4
 
-    from spinodal.config import RunConfig
-    from spinodal.io import InitialConditions
+    from spinodal.config.model import RunConfig
+    from spinodal.ic.conditions import InitialConditions
 
 __all__ = [
     "ICError",
-    "IC_VARIABLES",
     "check_arrays",
     "check_box",
     "check_dims",
@@ -51,14 +52,6 @@ __all__ = [
     "check_for_run",
     "wrap_into_box",
 ]
-
-#: The variables of the initial-condition schema and their dimensions.
-IC_VARIABLES: dict[str, tuple[str, ...]] = {
-    "pos": ("particle", "xyz"),
-    "vel": ("particle", "xyz"),
-    "mass": ("particle",),
-    "u": ("particle",),
-}
 
 
 class ICError(ValueError):

@@ -19,7 +19,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from spinodal import _engine
-from spinodal.io import InitialConditions
+from spinodal.ic.conditions import InitialConditions
 
 
 @dataclass
@@ -69,6 +69,34 @@ def repulsive_relaxation(
     return pos, history
 
 
+def _check_arguments(
+    n: int,
+    seed: int,
+    n_ngb: int,
+    rho0: float,
+    temperature: float,
+    box_length: float,
+    b: float,
+    threads: int,
+) -> None:
+    """Refuse arguments no glass can be made from (ValueError naming the argument)."""
+    if n < 1:
+        raise ValueError(f"n: must be >= 1 (got {n})")
+    # 21: a particle's own kernel holds 20.6 of its masses (kernel.hpp, kMinNeighbours).
+    if n_ngb < 21 or n_ngb >= n:
+        raise ValueError(f"n_ngb: must be in [21, n) (got {n_ngb} for n = {n})")
+    if not rho0 > 0 or (b > 0 and rho0 >= 1.0 / b):
+        raise ValueError(f"rho0: must be in (0, 1/b = {1.0 / b if b > 0 else np.inf}) (got {rho0})")
+    if not (np.isfinite(temperature) and temperature > 0):
+        raise ValueError(f"temperature: must be finite and > 0 (got {temperature})")
+    if not (np.isfinite(box_length) and box_length > 0):
+        raise ValueError(f"box_length: must be finite and > 0 (got {box_length})")
+    if seed < 0:
+        raise ValueError(f"seed: must be >= 0 (got {seed})")
+    if threads < 0:
+        raise ValueError(f"threads: must be >= 0 (0: all cores) (got {threads})")
+
+
 def make_glass(
     n: int,
     seed: int,
@@ -85,21 +113,7 @@ def make_glass(
     progress: bool = False,
 ) -> GlassResult:
     """A glass of ``n`` equal-mass particles at density ``rho0`` in a periodic cube."""
-    if n < 1:
-        raise ValueError(f"n: must be >= 1 (got {n})")
-    # 21: a particle's own kernel holds 20.6 of its masses (kernel.hpp, kMinNeighbours).
-    if n_ngb < 21 or n_ngb >= n:
-        raise ValueError(f"n_ngb: must be in [21, n) (got {n_ngb} for n = {n})")
-    if not rho0 > 0 or (b > 0 and rho0 >= 1.0 / b):
-        raise ValueError(f"rho0: must be in (0, 1/b = {1.0 / b if b > 0 else np.inf}) (got {rho0})")
-    if not (np.isfinite(temperature) and temperature > 0):
-        raise ValueError(f"temperature: must be finite and > 0 (got {temperature})")
-    if not (np.isfinite(box_length) and box_length > 0):
-        raise ValueError(f"box_length: must be finite and > 0 (got {box_length})")
-    if seed < 0:
-        raise ValueError(f"seed: must be >= 0 (got {seed})")
-    if threads < 0:
-        raise ValueError(f"threads: must be >= 0 (0: all cores) (got {threads})")
+    _check_arguments(n, seed, n_ngb, rho0, temperature, box_length, b, threads)
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     box = np.full(3, float(box_length))

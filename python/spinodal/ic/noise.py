@@ -2,7 +2,7 @@
 
 Without a gradient term nothing cuts the instability off at short wavelengths, so the
 onset time depends on the amplitude (and spectrum) of the density noise at t = 0, not
-only on the resolution (DESIGN.md sec. 2). The paper gives only its glass's scatter,
+only on the resolution (docs/model.md). The paper gives only its glass's scatter,
 σ_ρ = 3.5 × 10⁻⁴ at N = 10⁵, N_ngb = 250; our glass recipe reaches 2.1 × 10⁻⁴ there.
 The ``noise`` section of a run configuration sets the amplitude in one of two ways:
 
@@ -26,8 +26,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from spinodal import _engine
-from spinodal.config import ConfigError, RunConfig
-from spinodal.io import InitialConditions
+from spinodal.config.model import ConfigError, RunConfig
+from spinodal.ic.conditions import InitialConditions
 
 
 @dataclass(frozen=True)

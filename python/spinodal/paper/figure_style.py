@@ -17,8 +17,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter
 
-from spinodal.study import resolution_text
-from spinodal.theory import binodal_curve, critical_point, spinodal_curve
+from spinodal.analysis.study import resolution_text
+from spinodal.analysis.theory import binodal_curve, critical_point, spinodal_curve
 
 #: rcParams of the figures: serif text, inward ticks on all sides, thin lines.
 PAPER_STYLE: dict[str, Any] = {

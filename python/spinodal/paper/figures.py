@@ -42,8 +42,11 @@ import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from spinodal.analysis import RHO_C_DEFAULT, density_slice
-from spinodal.figure_style import (
+from spinodal.analysis.diagnostics import RHO_C_DEFAULT, density_slice
+from spinodal.analysis.fits import fit_early_stage, reflection_points
+from spinodal.analysis.study import iter_runs, tau_label, tau_of_run
+from spinodal.io.atomic import atomic_output
+from spinodal.paper.figure_style import (
     COLUMN,
     PAGE,
     PAPER_STYLE,
@@ -66,10 +69,6 @@ from spinodal.figure_style import (
     tau_colors,
     taus_at,
 )
-from spinodal.fits import reflection_points
-from spinodal.io import atomic_output
-from spinodal.study import iter_runs, tau_label, tau_of_run
-from spinodal.tables import fit_early_stage
 
 __all__ = ["FIGURES", "PAPER_STYLE", "make_figure", "save_figure"]
 

@@ -1,11 +1,11 @@
 """Tables I and II of Pütz & Nielaba (2016) from a study dataset, beside the paper's values.
 
 Table I (``table1``): for every run, least-squares fits of the early-stage liquid
-length xi_l(t) with the three growth laws of :mod:`spinodal.fits` (exp: xi = A e^(beta t),
+length xi_l(t) with the three growth laws of :mod:`spinodal.analysis.fits` (exp: xi = A e^(beta t),
 power: xi = A t^beta, log: xi = A log10(beta t)), each with the asymptotic standard error
 of beta, over one stated fit interval per run, and the form that fits best (lowest
 residual sum of squares; all forms have two parameters). The interval is the automatic
-early stage of :func:`spinodal.fits.early_stage_interval`: from the first time the liquid
+early stage of :func:`spinodal.analysis.fits.early_stage_interval`: from the first time the liquid
 exists to the first reflection point t1 of rho_l, or to the inflection point of xi_l, or
 to twice the start time, whichever comes first; its rule is listed. Where the paper
 gives a row, its type, interval, beta and plateau are listed beside ours, together with
@@ -13,7 +13,7 @@ our beta for the paper's form fitted on the paper's interval.
 
 Table II (``table2``): the reflection points of the median liquid density rho_l(t),
 t1 (first local maximum) and t2 (the following minimum), and Delta t = t2 - t1, for
-every run that has an intermediate stage (:func:`spinodal.fits.reflection_points`),
+every run that has an intermediate stage (:func:`spinodal.analysis.fits.reflection_points`),
 beside the paper's values; runs where the paper finds one and we do not are listed too,
 with our columns empty.
 
@@ -26,7 +26,6 @@ from __future__ import annotations
 import html
 import math
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -34,55 +33,19 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from spinodal.fits import (
-    FORMS,
-    PAPER_TABLE_I,
-    PAPER_TABLE_II,
-    EarlyStageInterval,
-    FitResult,
-    best_fit,
-    early_stage_interval,
-    fit_growth,
-    reflection_points,
-)
-from spinodal.io import atomic_output
-from spinodal.study import iter_runs, log10_tau_label, resolution_text
+from spinodal.analysis.fits import FORMS, fit_early_stage, fit_growth, reflection_points
+from spinodal.analysis.study import iter_runs, log10_tau_label, resolution_text
+from spinodal.io.atomic import atomic_output
+from spinodal.paper.reference import PAPER_TABLE_I, PAPER_TABLE_II
 
 __all__ = [
     "TABLES",
-    "EarlyStageFit",
-    "fit_early_stage",
     "table_i",
     "table_ii",
     "table_html",
     "table_markdown",
     "write_table",
 ]
-
-
-@dataclass(frozen=True)
-class EarlyStageFit:
-    """The early-stage fits of one run: interval and results by form, best first."""
-
-    interval: EarlyStageInterval
-    results: dict[str, FitResult]
-
-    @property
-    def best(self) -> FitResult:
-        return next(iter(self.results.values()))
-
-
-def fit_early_stage(t: np.ndarray, xi_l: np.ndarray, rho_l: np.ndarray) -> EarlyStageFit | None:
-    """Fit every growth form to xi_l over the automatic early-stage interval.
-
-    Returns None when no interval or no fit exists (e.g. the liquid never appears).
-    """
-    try:
-        interval = early_stage_interval(t, xi_l, rho_l)
-        results = best_fit(t, xi_l, interval.t_start, interval.t_end)
-    except (ValueError, RuntimeError):
-        return None
-    return EarlyStageFit(interval, results)
 
 
 def _paper_row(paper: pd.DataFrame, T0: float, tau: float) -> pd.Series | None:

@@ -1,6 +1,6 @@
 """Validation: the engine and the study checked against exact answers and the paper.
 
-Nothing here is needed to run the study (``spinodal.run``, ``spinodal.study``, the
+Nothing here is needed to run the study (``spinodal.run.driver``, ``spinodal.analysis.study``, the
 figures and tables). These modules measure how right it is:
 
 - :mod:`~spinodal.validation.work_precision`: run time against error over N, N_ngb and

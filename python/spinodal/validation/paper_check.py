@@ -8,7 +8,7 @@ N_ngb = 250) and gives, for every run, the numbers the paper's time axis rests o
 - Table I's β, fitted on the paper's own interval with the paper's own form for that
   (T0, τ) where the paper has a row, and with ST compared with the paper's τ = 10⁻⁴ row
   (the paper's fastest coupling; ST is its τ → 0 limit);
-- Table II's reflection points t1, t2 of ρ_l (:func:`spinodal.fits.reflection_points`)
+- Table II's reflection points t1, t2 of ρ_l (:func:`spinodal.analysis.fits.reflection_points`)
   beside the paper's.
 
 ``python -m spinodal.validation.paper_check --study STUDY.nc --out PAPER_CHECK.md`` writes the
@@ -29,9 +29,10 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from spinodal.fits import PAPER_TABLE_I, PAPER_TABLE_II, fit_growth, reflection_points
-from spinodal.io import atomic_output
-from spinodal.study import iter_runs, log10_tau_label, open_study
+from spinodal.analysis.fits import fit_growth, reflection_points
+from spinodal.analysis.study import iter_runs, log10_tau_label, open_study
+from spinodal.io.atomic import atomic_output
+from spinodal.paper.reference import PAPER_TABLE_I, PAPER_TABLE_II
 
 #: μ_l that marks the onset of demixing in the table (besides the first liquid).
 ONSET_MU_L = 0.1

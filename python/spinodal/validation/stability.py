@@ -1,4 +1,4 @@
-"""The stability map: short quenches far beyond the study's parameters (issue 5).
+"""The stability map: short quenches far beyond the study's parameters.
 
 Each cell is a quench of a small glass (``N`` particles, its own N_ngb) to T0 with one
 thermostat (ST, the time-scale thermostat at τ, or PT), one time-step setting and one
@@ -319,7 +319,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error("--jobs: must be >= 1")
-    from spinodal.io import atomic_output
+    from spinodal.io.atomic import atomic_output
 
     out_dir: Path = args.out_dir
     out_dir.mkdir(parents=True, exist_ok=True)

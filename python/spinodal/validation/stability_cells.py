@@ -142,8 +142,9 @@ def run_cell(
     advanced in chunks of at most ``chunk_s`` wall seconds until t_max or until
     ``soft_wall_s`` have passed.
     """
-    from spinodal import _engine, analysis
-    from spinodal.io import read_initial_conditions
+    from spinodal import _engine
+    from spinodal.analysis import diagnostics as analysis
+    from spinodal.ic.files import read_initial_conditions
 
     start = time.perf_counter()
     rec: dict[str, Any] = {

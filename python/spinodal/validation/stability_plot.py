@@ -105,8 +105,8 @@ def plot_stability_map(df: pd.DataFrame, out_pdf: str | os.PathLike[str]) -> tup
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch
 
-    from spinodal.figure_style import PAGE, PAPER_STYLE
-    from spinodal.figures import save_figure
+    from spinodal.paper.figure_style import PAGE, PAPER_STYLE
+    from spinodal.paper.figures import save_figure
 
     names = list(dict.fromkeys(df["panel"]))
     n_cols = min(4, max(1, len(names)))

@@ -53,8 +53,8 @@ class StudySetting:
 
 def ensure_glass(n: int, n_ngb: int, seed: int, glass_dir: str | os.PathLike[str]) -> Path:
     """The glass of (N, N_ngb, seed), made once with the workflow's settings, then cached."""
-    from spinodal.glass import make_glass
-    from spinodal.io import write_initial_conditions
+    from spinodal.ic.files import write_initial_conditions
+    from spinodal.ic.glass import make_glass
 
     path = Path(glass_dir) / f"glass_N{n}_ngb{n_ngb}_seed{seed}.nc"
     if not path.exists():
@@ -77,7 +77,7 @@ def grid_domain_length(
     over liquid grid points, of the periodic distance to the nearest vapour grid point.
     NaN when either phase is empty on the grid.
     """
-    from spinodal.analysis import wrap_positions
+    from spinodal.analysis.diagnostics import wrap_positions
 
     box = np.asarray(box, dtype=np.float64)
     axes = [(np.arange(points) + 0.5) * (L / points) for L in box]
@@ -103,17 +103,18 @@ def quench_series(
 ) -> dict[str, Any]:
     """One quench of a glass file, as the run driver does it, with in-situ observables.
 
-    The run configuration goes through :func:`spinodal.config.load_config` and
-    :func:`spinodal.engine.make_params` (the study's defaults: κ0 = 0.05, Courant 0.3);
+    The run configuration goes through :func:`spinodal.config.model.load_config` and
+    :func:`spinodal.engine.params.make_params` (the study's defaults: κ0 = 0.05, Courant 0.3);
     the quench sets T = T0. Returns the times and ``xi_l``, ``mu_l``, ``T_mean``,
     ``rho_l`` there, ``xi_grid`` at multiples of ``grid_interval`` (NaN in between; 0
     while the grid holds no liquid), plus ``wall_s`` and ``cpu_s`` (the run with the
     in-situ observables of the run driver, the grid ξ excluded), ``engine_wall_s``,
     ``analysis_cpu_s`` (the grid ξ), ``steps`` and ``h_mean`` (at t = 0).
     """
-    from spinodal import analysis, engine
-    from spinodal.config import load_config
-    from spinodal.io import read_initial_conditions
+    from spinodal.analysis import diagnostics as analysis
+    from spinodal.config.model import load_config
+    from spinodal.engine import params as engine
+    from spinodal.ic.files import read_initial_conditions
 
     kind, tau = SCENES[scene]
     thermostat: dict[str, Any] = {"kind": kind, "T0": T0}

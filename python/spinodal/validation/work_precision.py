@@ -1,4 +1,4 @@
-"""Run time against error: work-precision studies (DESIGN.md section 5, issue 5).
+"""Run time against error: work-precision studies of the engine.
 
 Two kinds of problem, each swept over the resolution N, the neighbour number N_ngb and
 the largest time step Δt_max, each run timed (wall and CPU seconds of that run alone,
@@ -394,8 +394,8 @@ def plot_work_precision(
     import matplotlib as mpl
     from matplotlib.figure import Figure
 
-    from spinodal.figure_style import PAGE, PAPER_STYLE
-    from spinodal.figures import save_figure
+    from spinodal.paper.figure_style import PAGE, PAPER_STYLE
+    from spinodal.paper.figures import save_figure
 
     out_pdf = Path(out_pdf)
     problems = list(dict.fromkeys(df["problem"]))
@@ -454,7 +454,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--problems: each one of {', '.join(PROBLEMS)} (got {args.problems!r})")
     if args.jobs < 1:
         parser.error("--jobs: must be >= 1")
-    from spinodal.io import atomic_output
+    from spinodal.io.atomic import atomic_output
 
     out_dir: Path = args.out_dir
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,1 @@
+"""Analysis: in-situ diagnostics, van der Waals theory, growth fits and the study dataset."""

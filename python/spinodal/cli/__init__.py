@@ -1,0 +1,1 @@
+"""The ``spinodal`` command line (``python -m spinodal.cli``)."""
