@@ -1,6 +1,6 @@
 # C++ unit tests of the engine, run through ctest.
 foreach(name test_kernel test_eos test_brute_force test_cell_grid test_h_prediction
-             test_pair_select)
+             test_pair_select test_particle_fields)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE spinodal_engine)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic)
