@@ -108,9 +108,11 @@ const char* git_commit();
 const char* source_dir();
 }  // namespace spinodal_identity
 
-PYBIND11_MODULE(_engine, m) {
-  m.doc() = "The Spinodal SPH engine (C++), see engine/include/spinodal/*.hpp";
+namespace {
 
+// NumericalFailure as spinodal._engine.NumericalError, with the particle, quantity, value
+// and time as attributes.
+void bind_errors(py::module_& m) {
   PYBIND11_CONSTINIT static py::gil_safe_call_once_and_store<py::object> error_type;
   error_type.call_once_and_store_result([&]() {
     return py::object(
@@ -129,7 +131,9 @@ PYBIND11_MODULE(_engine, m) {
       PyErr_SetObject(type.ptr(), inst.ptr());
     }
   });
+}
 
+void bind_params(py::module_& m) {
   py::enum_<ThermostatKind>(m, "ThermostatKind")
       .value("none", ThermostatKind::none)
       .value("scaling", ThermostatKind::scaling)
@@ -183,29 +187,30 @@ PYBIND11_MODULE(_engine, m) {
           "conduction", [](const Params& p) { return p.physics.conduction; },
           [](Params& p, bool v) { p.physics.conduction = v; })
       .def_readwrite("threads", &Params::threads);
+}
 
-  py::class_<Simulation> sim_class(m, "Simulation");
-  sim_class
-      .def(py::init([](const py::handle& pos, const py::handle& vel, const py::handle& mass,
-                       const py::handle& u, const py::handle& box, const Params& params,
-                       bool distributed) {
-             const CArray p = CArray::ensure(pos);
-             if (!p || p.ndim() != 2 || p.shape(1) != 3)
-               throw py::value_error("pos: expected shape (N, 3)");
-             const auto n = static_cast<std::size_t>(p.shape(0));
-             const CArray v = require_shape(vel, n, 3, "vel");
-             const CArray ms = require_shape(mass, n, 0, "mass");
-             const CArray uu = require_shape(u, n, 0, "u");
-             const CArray b = require_shape(box, 3, 0, "box");
-             const std::array<double, 3> L = {b.at(0), b.at(1), b.at(2)};
-             py::gil_scoped_release release;
-             return new Simulation(n, p.data(), v.data(), ms.data(), uu.data(), L, params,
-                                   distributed);
-           }),
-           py::arg("pos"), py::arg("vel"), py::arg("mass"), py::arg("u"), py::arg("box"),
-           py::arg("params"), py::arg("distributed") = false,
-           "distributed: one run across the ranks of MPI_COMM_WORLD (every rank passes all "
-           "particles; docs/mpi.md).")
+// Construction and the advances in chunks (the GIL released).
+void bind_advance(py::class_<Simulation>& sim) {
+  sim.def(py::init([](const py::handle& pos, const py::handle& vel, const py::handle& mass,
+                      const py::handle& u, const py::handle& box, const Params& params,
+                      bool distributed) {
+            const CArray p = CArray::ensure(pos);
+            if (!p || p.ndim() != 2 || p.shape(1) != 3)
+              throw py::value_error("pos: expected shape (N, 3)");
+            const auto n = static_cast<std::size_t>(p.shape(0));
+            const CArray v = require_shape(vel, n, 3, "vel");
+            const CArray ms = require_shape(mass, n, 0, "mass");
+            const CArray uu = require_shape(u, n, 0, "u");
+            const CArray b = require_shape(box, 3, 0, "box");
+            const std::array<double, 3> L = {b.at(0), b.at(1), b.at(2)};
+            py::gil_scoped_release release;
+            return new Simulation(n, p.data(), v.data(), ms.data(), uu.data(), L, params,
+                                  distributed);
+          }),
+          py::arg("pos"), py::arg("vel"), py::arg("mass"), py::arg("u"), py::arg("box"),
+          py::arg("params"), py::arg("distributed") = false,
+          "distributed: one run across the ranks of MPI_COMM_WORLD (every rank passes all "
+          "particles; docs/mpi.md).")
       .def(
           "advance",
           [](Simulation& s, long steps) {
@@ -244,14 +249,18 @@ PYBIND11_MODULE(_engine, m) {
             return s.advance_to(t_end, max_wall_seconds);
           },
           py::arg("t"), py::arg("max_wall_seconds"),
-          "Advance towards t for at most about max_wall_seconds (GIL released).")
-      .def(
-          "set_u",
-          [](Simulation& s, const py::handle& u) {
-            const CArray a = require_shape(u, s.particles().n, 0, "u");
-            s.set_u_by_id(a.data());
-          },
-          "Set u of every particle (array in initial-condition order).")
+          "Advance towards t for at most about max_wall_seconds (GIL released).");
+}
+
+// Setting the state: energies, temperatures, velocities, a saved state.
+void bind_setters(py::class_<Simulation>& sim) {
+  sim.def(
+         "set_u",
+         [](Simulation& s, const py::handle& u) {
+           const CArray a = require_shape(u, s.particles().n, 0, "u");
+           s.set_u_by_id(a.data());
+         },
+         "Set u of every particle (array in initial-condition order).")
       .def(
           "set_temperature",
           [](Simulation& s, const py::handle& T) {
@@ -263,7 +272,22 @@ PYBIND11_MODULE(_engine, m) {
             s.set_temperature_by_id(a.data());
           },
           "Set T of every particle (a number, or an array in initial-condition order).")
-      .def_property_readonly("distributed", &Simulation::distributed)
+      .def(
+          "set_velocity",
+          [](Simulation& s, const py::handle& v) {
+            const CArray a = require_shape(v, s.particles().n, 3, "vel");
+            s.set_velocity_by_id(a.data());
+          },
+          "Set velocities (array (N, 3) in initial-condition order).")
+      .def("restore", &Simulation::restore, py::arg("time"), py::arg("step"), py::arg("dt_next"),
+           py::arg("bath_energy"), py::arg("dt_prev"),
+           "After writing a saved state into the views, restore time, step, next dt and the "
+           "last dt (the h prediction's history).");
+}
+
+// One run across MPI ranks: the ranks, the fields by id, the collectives and counters.
+void bind_ranks(py::class_<Simulation>& sim) {
+  sim.def_property_readonly("distributed", &Simulation::distributed)
       .def_property_readonly("ranks", [](const Simulation& s) { return s.comm().size(); })
       .def_property_readonly("rank", [](const Simulation& s) { return s.comm().rank(); })
       .def_property_readonly("n_global", &Simulation::n_global,
@@ -316,35 +340,27 @@ PYBIND11_MODULE(_engine, m) {
       .def(
           "any_rank", [](const Simulation& s, bool flag) { return s.comm().any(flag); },
           py::arg("flag"), "True when flag is true on any rank (collective).")
-      .def_property_readonly("mpi_stats",
-                             [](const Simulation& s) {
-                               const MpiStats m = s.decomposition().stats();
-                               py::dict d;
-                               d["ranks"] = m.ranks;
-                               d["rank"] = m.rank;
-                               d["ghosts"] = m.ghosts;
-                               d["halo_doubles"] = m.halo_doubles;
-                               d["migrated"] = m.migrated;
-                               d["halo_redone"] = m.halo_redone;
-                               d["halo_selection_seconds"] = m.halo_selection_seconds;
-                               d["rebalances"] = m.rebalances;
-                               d["halo_margin"] = m.halo_margin;
-                               d["imbalance"] = m.imbalance;
-                               d["work_imbalance"] = m.work_imbalance;
-                               return d;
-                             })
-      .def(
-          "set_velocity",
-          [](Simulation& s, const py::handle& v) {
-            const CArray a = require_shape(v, s.particles().n, 3, "vel");
-            s.set_velocity_by_id(a.data());
-          },
-          "Set velocities (array (N, 3) in initial-condition order).")
-      .def("restore", &Simulation::restore, py::arg("time"), py::arg("step"), py::arg("dt_next"),
-           py::arg("bath_energy"), py::arg("dt_prev"),
-           "After writing a saved state into the views, restore time, step, next dt and the "
-           "last dt (the h prediction's history).")
-      .def_property_readonly("n", [](const Simulation& s) { return s.particles().n; })
+      .def_property_readonly("mpi_stats", [](const Simulation& s) {
+        const MpiStats m = s.decomposition().stats();
+        py::dict d;
+        d["ranks"] = m.ranks;
+        d["rank"] = m.rank;
+        d["ghosts"] = m.ghosts;
+        d["halo_doubles"] = m.halo_doubles;
+        d["migrated"] = m.migrated;
+        d["halo_redone"] = m.halo_redone;
+        d["halo_selection_seconds"] = m.halo_selection_seconds;
+        d["rebalances"] = m.rebalances;
+        d["halo_margin"] = m.halo_margin;
+        d["imbalance"] = m.imbalance;
+        d["work_imbalance"] = m.work_imbalance;
+        return d;
+      });
+}
+
+// The clock, the limits of the step, the timers and the global sums.
+void bind_diagnostics(py::class_<Simulation>& sim) {
+  sim.def_property_readonly("n", [](const Simulation& s) { return s.particles().n; })
       .def_property_readonly("time", &Simulation::time)
       .def_property_readonly("step", &Simulation::step_count)
       .def_property_readonly("dt", &Simulation::dt_next, "The next time step")
@@ -393,7 +409,9 @@ PYBIND11_MODULE(_engine, m) {
       .def("internal_energy", &Simulation::internal_energy)
       .def("momentum", &Simulation::momentum)
       .def("mean_temperature", &Simulation::mean_temperature);
+}
 
+void bind_fields(py::module_& m, py::class_<Simulation>& sim_class) {
   // Every per-particle field of particle_fields.hpp but scratch, as a view of this rank's
   // particles in the engine's internal (cell) order.
 #define SPINODAL_BIND_VIEW(type, member, kind, flags, initial, description)                      \
@@ -428,7 +446,9 @@ PYBIND11_MODULE(_engine, m) {
       "(state, derived, scratch), components, and whether each belongs to a saved state "
       "(saved), never changes (fixed), follows the cell sort (sorted), travels between "
       "ranks (migrates) or exists only while in use (on_demand).");
+}
 
+void bind_build(py::module_& m) {
   m.def("finalize_mpi", &spinodal::finalize_mpi,
         "Finalize MPI if a distributed Simulation started it (registered with atexit).");
   m.def("abort_mpi", &spinodal::abort_mpi, py::arg("code"),
@@ -460,4 +480,19 @@ PYBIND11_MODULE(_engine, m) {
     if (n > 0) omp_set_num_threads(n);
 #endif
   });
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_engine, m) {
+  m.doc() = "The Spinodal SPH engine (C++), see engine/include/spinodal/*.hpp";
+  bind_errors(m);
+  bind_params(m);
+  py::class_<Simulation> sim(m, "Simulation");
+  bind_advance(sim);
+  bind_setters(sim);
+  bind_ranks(sim);
+  bind_diagnostics(sim);
+  bind_fields(m, sim);
+  bind_build(m);
 }

@@ -41,7 +41,7 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
 // integrated to second order, dt g + dt^2/2 (g - g_prev)/dt_prev: the first-order
 // prediction misses the density pass's tolerance of 1e-4 for 53 % of the particles in a
 // demixed state (N = 32768, N_ngb = 250), the second-order one for 3-5 %, and each miss
-// costs a Newton solve (engine/bench/README.md). The rate's change is used only over a
+// costs a Newton solve (benchmarks/README.md). The rate's change is used only over a
 // step at least half as long as this one: a step cut short to land on an output time
 // measures mostly the scatter of g that the h solve's own tolerance leaves, and divided by
 // a short dt_prev that scatter made coarse quenches fail (T < 0). For the same reason the

@@ -1,4 +1,4 @@
-// The skeleton of the pair-symmetric passes (density.cpp, forces.cpp), written once: each
+// The skeleton of the pair-symmetric passes (density_pairs.cpp, forces.cpp), written once: each
 // pass supplies only its per-pair physics, as an inline kernel (a template argument: no
 // virtual call and no allocation in the pair loops).
 //

@@ -1,9 +1,9 @@
 // Selecting the pairs that interact before the pair physics runs on them.
 //
-// The pair-symmetric loops (density.cpp, forces.cpp) pair particle i of a cell with every
+// The pair-symmetric loops (pair_pass.hpp) pair particle i of a cell with every
 // particle after it in the cell's buffer. Most of these candidates lie beyond both kernels:
 // at N = 8192, N_ngb = 64, 83 % in the glass and 88 % in a demixed state
-// (engine/bench/pair_fraction.py; engine/bench/README.md, session 10). The physics costs
+// (`spinodal bench pairs`; benchmarks/README.md). The physics costs
 // as much on a candidate out of range as on a real pair, since the loops are branch-free.
 // select_pairs therefore computes r^2 over the whole row first (a short vectorised loop)
 // and packs the places k of the candidates within max(h_i, h_k) to the front of `sel`; the

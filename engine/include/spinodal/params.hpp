@@ -63,7 +63,7 @@ struct Params {
   int conduction_max_stages = 20;
   // `automatic` takes RKL2 when the other limits allow at least this many explicit
   // conduction steps: an RKL2 step costs more than an explicit one at N_ngb = 250
-  // (1.26-1.27 x measured, engine/bench/README.md), so below about 1.3 it would lose.
+  // (1.26-1.27 x measured, benchmarks/README.md), so below about 1.3 it would lose.
   double conduction_rkl2_ratio = 1.3;
   double acceleration_factor = 0.3;  // dt <= factor * sqrt(h_i / |a_i|)
   // dt <= factor * T_i / |dT_i/dt| (timestep.cpp); 0 switches the limit off.
@@ -74,7 +74,7 @@ struct Params {
   // carries this error. Tighter costs a Newton solve for many particles every step.
   double h_tolerance = 1e-4;
   // Mean number of particles per neighbour-search cell (speed only): about 20 was fastest
-  // at N_ngb = 64 and 250 alike (engine/bench/README.md). Cells follow the mean density,
+  // at N_ngb = 64 and 250 alike (benchmarks/README.md). Cells follow the mean density,
   // not h, so a wide vapour kernel does not coarsen the grid of the liquid.
   double cell_particles = 20.0;
   PhysicsSwitches physics{};

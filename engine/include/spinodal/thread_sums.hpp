@@ -1,4 +1,4 @@
-// Per-thread sums of the pair-symmetric passes (density.cpp, forces.cpp): every pair
+// Per-thread sums of the pair-symmetric passes (pair_pass.hpp): every pair
 // adds to both of its particles, so each OpenMP thread adds into arrays of its own and
 // the passes sum them at the end. Thread 0 adds straight into the result arrays; the
 // others into blocks of one scratch vector, sized once per pass inside the parallel

@@ -93,7 +93,7 @@ void Domain::record_work(const Particles& p, const CellGrid& grid, const unsigne
   if (size_ == 1) return;
   // The balance shifts over many steps: counting every kWorkInterval-th step is enough,
   // and costs a tenth (counted every step it took 0.03 of 4.6 µs per particle-step, 0.7 %,
-  // at N = 1e5, N_ngb = 250 on 2 ranks: engine/bench/mpi_scaling.md).
+  // at N = 1e5, N_ngb = 250 on 2 ranks: benchmarks/README.md).
   if (work_counts_++ % kWorkInterval != 0) return;
   work_.assign(n_cells_, 0);
   std::vector<NeighbourCell> cells;
