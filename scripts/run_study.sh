@@ -7,3 +7,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$ROOT/scripts/bootstrap.sh"
 cd "$ROOT"
 snakemake --cores 2 "$@"
+# The study graded against the paper (spinodal.paper.fidelity), when the run made it.
+if [ "$#" -eq 0 ] && [ -f results/tables/fidelity.md ]; then
+  cat results/tables/fidelity.md
+fi

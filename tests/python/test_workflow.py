@@ -30,7 +30,7 @@ from spinodal.config.model import load_config
 from spinodal.engine import identity
 
 FIGURE_RULES = [f"figure_fig{i}" for i in range(1, 10)]
-TABLE_RULES = ["table_table1", "table_table2"]
+TABLE_RULES = ["table_table1", "table_table2", "table_fidelity"]
 ACCURACY_RULES = ["work_precision", "stability_map", "accuracy"]
 
 
@@ -248,7 +248,12 @@ def test_tiny_study_figures_and_tables(tiny_study: Path) -> None:
     t2 = pd.read_csv(results / "tables" / "table2.csv")
     assert {"t1", "t2", "delta_t", "paper_t1", "intermediate_stage"} <= set(t2.columns)
     assert (t2[t2.intermediate_stage].delta_t > 0).all()
-    for name in ("table1", "table2"):
+    fidelity = pd.read_csv(results / "tables" / "fidelity.csv")
+    assert len(fidelity) == 5 + 8 + 2 * 13  # Table II's rows take a line per point
+    # The tiny grid has no T0 of the paper's rows but 0.8, so the others are not passed.
+    assert set(fidelity[~fidelity.passed].note) >= {"not in the study"}
+    assert fidelity[np.isclose(fidelity.T0, 0.8)].ours.notna().any()
+    for name in ("table1", "table2", "fidelity"):
         text = (results / "tables" / f"{name}.md").read_text()
         assert "Resolution: N = 500, N_ngb = 40" in text
         assert (results / "tables" / f"{name}.html").stat().st_size > 500

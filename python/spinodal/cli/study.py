@@ -7,7 +7,8 @@
   one of the paper's figures (``fig1`` ... ``fig9``, :mod:`spinodal.paper.figures`) as PDF and
   as PNG beside it;
 - ``spinodal table NAME --study STUDY.nc --out FILE.csv``: Table I or II (``table1``,
-  ``table2``, :mod:`spinodal.paper.tables`) as CSV and as Markdown beside it.
+  ``table2``, :mod:`spinodal.paper.tables`) or the fidelity score (``fidelity``,
+  :mod:`spinodal.paper.fidelity`) as CSV and as Markdown beside it.
 
 Each prints the files it wrote to stderr and returns 0; a bad input gives a one-line
 message and exit status 2.
@@ -35,6 +36,7 @@ _FIGURE_HELP = {
 _TABLE_HELP = {
     "table1": "early-stage fits of xi_l (exp, power, log) and the best form",
     "table2": "reflection points t1, t2 of rho_l (intermediate stage)",
+    "fidelity": "the study's onsets, Table I and Table II rows graded against the paper",
 }
 
 
@@ -130,11 +132,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p = subparsers.add_parser(
         "table",
-        help="compute Table I or II (CSV and Markdown)",
+        help="compute Table I, Table II or the fidelity score (CSV and Markdown)",
         description="Compute one of the paper's tables from a study dataset. "
         + _choices_help(_TABLE_HELP),
     )
-    p.add_argument("name", choices=sorted(_TABLE_HELP), metavar="NAME", help="table1 or table2")
+    p.add_argument("name", choices=sorted(_TABLE_HELP), metavar="NAME", help=", ".join(_TABLE_HELP))
     p.add_argument("--study", required=True, type=Path, metavar="STUDY.nc")
     p.add_argument(
         "--out", required=True, type=Path, metavar="FILE.csv", help="CSV; the .md goes beside"

@@ -121,6 +121,7 @@ def _onset_rows(table: pd.DataFrame) -> list[dict[str, Any]]:
     for T0 in ONSET_T0:
         row = _row("onset", T0, 0.0, "t_mu_l_0.01", _runs(table, T0, 0.0))
         _within(row, PAPER_ONSET[T0], ONSET_LATENESS, one_sided=True)
+        row["quantity"] = "t(μ_l = 0.01)"
         rows.append(row)
     return rows
 

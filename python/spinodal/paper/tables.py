@@ -17,6 +17,10 @@ every run that has an intermediate stage (:func:`spinodal.analysis.fits.reflecti
 beside the paper's values; runs where the paper finds one and we do not are listed too,
 with our columns empty.
 
+The fidelity table (``fidelity``): the 26 rows of :mod:`spinodal.paper.fidelity` (onsets,
+Table I's β and Table II's reflection points against the paper's, each passed or not) and
+their score.
+
 Each table is written as CSV (numbers, one row per run), Markdown and HTML (formatted,
 with a header stating the resolution) by :func:`write_table`.
 """
@@ -36,6 +40,7 @@ import xarray as xr
 from spinodal.analysis.fits import FORMS, fit_early_stage, fit_growth, reflection_points
 from spinodal.analysis.study import iter_runs, log10_tau_label, resolution_text
 from spinodal.io.atomic import atomic_output
+from spinodal.paper.fidelity import fidelity_rows, score
 from spinodal.paper.reference import PAPER_TABLE_I, PAPER_TABLE_II
 
 __all__ = [
@@ -233,9 +238,27 @@ def _markdown_ii(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _markdown_fidelity(df: pd.DataFrame) -> pd.DataFrame:
+    out = df[["kind", "T0", "coupling", "quantity"]].copy()
+    out["T0"] = df["T0"].map(lambda v: f"{v:g}")
+    out["ours"] = [
+        _num(v) + (f" ± {s:.2f} ({n} seeds)" if n > 1 else "")
+        for v, s, n in zip(df["ours"], df["spread"], df["seeds"], strict=True)
+    ]
+    out["paper"] = df["paper"].map(_num)
+    out["tolerance"] = [
+        ("≤ +" if kind == "onset" else "±") + f"{tol:g}"
+        for kind, tol in zip(df["kind"], df["tolerance"], strict=True)
+    ]
+    out["passed"] = df["passed"].map(_yes_no)
+    out["note"] = df["note"]
+    return out
+
+
 _TITLES = {
     "table1": "Table I: early-stage fits of the liquid domain length ξ_l",
     "table2": "Table II: reflection points of the liquid density ρ_l (intermediate stage)",
+    "fidelity": "Fidelity: the study's onsets, Table I and Table II against the paper's",
 }
 
 _NOTES = {
@@ -253,11 +276,21 @@ _NOTES = {
         "local minimum; Δt = t2 − t1. Runs without an intermediate stage are left out "
         "unless the paper lists them (our columns then empty)."
     ),
+    "fidelity": (
+        "Onset (ST): μ_l reaches 0.01 no later than the start of the paper's Table I "
+        "interval + 0.1. Table I: β of the paper's form on the paper's interval within "
+        "max(3 δβ, 15 % of β) of the paper's. Table II: t1 within 0.2 and t2 within 0.5 of "
+        "the paper's; a row passes when both do. With several glass seeds the value is the "
+        "mean over the seeds and the tolerance grows by half their range "
+        "(spinodal.paper.fidelity)."
+    ),
 }
+
+_FORMATTERS = {"table1": _markdown_i, "table2": _markdown_ii, "fidelity": _markdown_fidelity}
 
 
 def _formatted(name: str, df: pd.DataFrame) -> pd.DataFrame:
-    return _markdown_i(df) if name == "table1" else _markdown_ii(df)
+    return _FORMATTERS[name](df)
 
 
 def table_markdown(name: str, df: pd.DataFrame, ds: xr.Dataset) -> str:
@@ -265,6 +298,8 @@ def table_markdown(name: str, df: pd.DataFrame, ds: xr.Dataset) -> str:
     if name not in TABLES:
         raise ValueError(f"unknown table {name!r}; known: {', '.join(TABLES)}")
     lines = [f"# {_TITLES[name]}", "", f"Resolution: {resolution_text(ds)}.", ""]
+    if name == "fidelity":
+        lines += [f"**Score: {score(df)}.**", ""]
     if df.empty:
         lines.append("No run of this study has a row in this table.")
     else:
@@ -293,11 +328,11 @@ def table_html(name: str, df: pd.DataFrame, ds: xr.Dataset) -> str:
     )
 
 
-TABLES = {"table1": table_i, "table2": table_ii}
+TABLES = {"table1": table_i, "table2": table_ii, "fidelity": fidelity_rows}
 
 
 def write_table(name: str, ds: xr.Dataset, out_csv: str | os.PathLike[str]) -> tuple[Path, Path]:
-    """Compute table ``name`` ("table1" or "table2") and write it as CSV and Markdown.
+    """Compute table ``name`` ("table1", "table2", "fidelity"); write it as CSV and Markdown.
 
     The Markdown file is written beside the CSV (same name, suffix ``.md``), and so is
     an HTML page (``.html``, for the Snakemake report), all atomically. Returns the CSV

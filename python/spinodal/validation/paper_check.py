@@ -3,13 +3,14 @@
 Reads a study dataset (``spinodal reduce`` of the paper-check runs, N = 10⁵,
 N_ngb = 250) and gives, for every run, the numbers the paper's time axis rests on:
 
-- the onset: the first output time with liquid (ρ > ρ_c) and the time μ_l reaches 0.1
-  (linear interpolation between outputs);
+- the onset: the first output time with liquid (ρ > ρ_c) and the times μ_l reaches
+  0.01 and 0.1 (linear interpolation between outputs);
 - Table I's β, fitted on the paper's own interval with the paper's own form for that
   (T0, τ) where the paper has a row, and with ST compared with the paper's τ = 10⁻⁴ row
   (the paper's fastest coupling; ST is its τ → 0 limit);
 - Table II's reflection points t1, t2 of ρ_l (:func:`spinodal.analysis.fits.reflection_points`)
-  beside the paper's.
+  beside the paper's (:mod:`spinodal.paper.comparison`), then the fidelity score of those
+numbers (:mod:`spinodal.paper.fidelity`).
 
 ``python -m spinodal.validation.paper_check --study STUDY.nc --out PAPER_CHECK.md`` writes the
 table as Markdown and CSV (beside it); the workflow target ``paper_check`` does this
@@ -19,7 +20,6 @@ and draws the Fig. 3, 6 and 7 analogues (workflow/rules/paper_check.smk).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -29,94 +29,15 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from spinodal.analysis.fits import fit_growth, reflection_points
-from spinodal.analysis.study import iter_runs, log10_tau_label, open_study
+from spinodal.analysis.study import open_study
 from spinodal.io.atomic import atomic_output
-from spinodal.paper.reference import PAPER_TABLE_I, PAPER_TABLE_II
-
-#: μ_l that marks the onset of demixing in the table (besides the first liquid).
-ONSET_MU_L = 0.1
-#: The paper's onset at T0 = 0.8: Table I's interval for τ = 10⁻⁴ starts at 0.35, so
-#: its liquid domains exist by then (the paper's Fig. 1 shows them at 0.4).
-PAPER_ONSET = {0.6: 0.15, 0.7: 0.20, 0.8: 0.35, 0.9: 0.90}
-
-
-def first_time(t: np.ndarray, values: np.ndarray, level: float) -> float:
-    """The first time ``values`` reaches ``level`` (interpolated), NaN if never."""
-    v = np.where(np.isfinite(values), values, -np.inf)
-    above = np.nonzero(v >= level)[0]
-    if above.size == 0:
-        return math.nan
-    k = int(above[0])
-    if k == 0 or not np.isfinite(values[k - 1]):
-        return float(t[k])
-    v0, v1 = values[k - 1], values[k]
-    return float(t[k - 1] + (level - v0) / (v1 - v0) * (t[k] - t[k - 1]))
-
-
-def first_liquid(t: np.ndarray, mu_l: np.ndarray) -> float:
-    """The first output time with any liquid mass (μ_l > 0), NaN if none."""
-    idx = np.nonzero(np.nan_to_num(mu_l) > 0.0)[0]
-    return float(t[idx[0]]) if idx.size else math.nan
-
-
-def _paper_row(paper: pd.DataFrame, T0: float, tau: float) -> pd.Series | None:
-    same_tau = np.isinf(paper["tau"]) if math.isinf(tau) else np.isclose(paper["tau"], tau)
-    match = paper[np.isclose(paper["T0"], T0) & same_tau]
-    return None if match.empty else match.iloc[0]
-
-
-def _table_i_row(T0: float, tau: float) -> pd.Series | None:
-    # ST is the τ -> 0 limit; the paper's fastest coupling is τ = 10⁻⁴.
-    return _paper_row(PAPER_TABLE_I, T0, 1e-4 if tau == 0.0 else tau)
-
-
-def check_run(point: dict[str, Any], run: xr.Dataset) -> dict[str, Any]:
-    """The paper-check numbers of one run, with the paper's beside them."""
-    t = np.asarray(run["t"].values, dtype=float)
-    mu_l = np.asarray(run["mu_l"].values, dtype=float)
-    xi_l = np.asarray(run["xi_l"].values, dtype=float)
-    rho_l = np.asarray(run["rho_l"].values, dtype=float)
-    finite = np.isfinite(mu_l)
-    T0, tau = float(point["T0"]), float(point["tau"])
-    row: dict[str, Any] = {
-        "T0": T0,
-        "tau": tau,
-        "coupling": point["thermostat"] if point["thermostat"] != "timescale" else "",
-        "log10_tau": log10_tau_label(tau),
-        "t_end": float(t[finite][-1]) if finite.any() else math.nan,
-        "first_liquid": first_liquid(t, mu_l),
-        "t_mu_l_0.1": first_time(t, mu_l, ONSET_MU_L),
-        "paper_onset": PAPER_ONSET.get(round(T0, 6), math.nan),
-    }
-    if "seed" in point:
-        row["seed"] = point["seed"]
-    paper_i = _table_i_row(T0, tau)
-    row.update(beta_form="", beta=math.nan, beta_err=math.nan, paper_beta=math.nan)
-    row.update(paper_beta_err=math.nan, fit_interval="")
-    if paper_i is not None:
-        row.update(
-            beta_form=paper_i["form"],
-            paper_beta=float(paper_i["beta"]),
-            paper_beta_err=float(paper_i["beta_err"]),
-            fit_interval=f"{paper_i['t_start']:g}-{paper_i['t_end']:g}",
-        )
-        try:
-            fit = fit_growth(t, xi_l, paper_i["form"], paper_i["t_start"], paper_i["t_end"])
-            row.update(beta=fit.beta, beta_err=fit.beta_err)
-        except (ValueError, RuntimeError):
-            pass  # no liquid, hence no xi_l, on the paper's interval
-    points = reflection_points(t, rho_l)
-    row["t1"], row["t2"] = points if points is not None else (math.nan, math.nan)
-    paper_ii = _paper_row(PAPER_TABLE_II, T0, tau)
-    row["paper_t1"] = float(paper_ii["t1"]) if paper_ii is not None else math.nan
-    row["paper_t2"] = float(paper_ii["t2"]) if paper_ii is not None else math.nan
-    return row
+from spinodal.paper.comparison import comparison_table
+from spinodal.paper.fidelity import fidelity_markdown, fidelity_rows
 
 
 def paper_check_table(ds: xr.Dataset) -> pd.DataFrame:
     """One row per run of the study: onset, β and t1/t2, ours beside the paper's."""
-    return pd.DataFrame([check_run(point, run) for point, run in iter_runs(ds)])
+    return comparison_table(ds)
 
 
 def _num(value: float, fmt: str = "{:.2f}") -> str:
@@ -286,9 +207,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_output(args.out.with_suffix(".csv")) as tmp:
         df.to_csv(tmp, index=False)
+    resolution = f"N = {ds.attrs.get('n_particles', '?')}, N_ngb = {ds.attrs.get('n_ngb', '?')}"
+    text = table_markdown(df, ds) + "\n" + fidelity_markdown(fidelity_rows(df), resolution)
     with atomic_output(args.out) as tmp:
-        Path(tmp).write_text(table_markdown(df, ds), encoding="utf-8")
-    print(table_markdown(df, ds), file=sys.stderr)
+        Path(tmp).write_text(text, encoding="utf-8")
+    print(text, file=sys.stderr)
     return 0
 
 
