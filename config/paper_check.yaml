@@ -17,7 +17,7 @@ kappa0: 0.05               # the paper's conduction
 run:
   time: {dt_max: 5.0e-3}   # dt_max does not move the study's observables (docs/accuracy)
   output: {interval: 0.05, snapshots: []}
-  threads: 1               # two runs at a time on 2 cores (one run gains only 1.5-1.6x from a second thread once demixed, engine/bench)
+  threads: 1               # two runs at a time on 2 cores (one run gains only 1.5-1.6x from a second thread once demixed, benchmarks/README.md)
 
 # The paper check proper: the runs of Tables I and II at T0 = 0.8 and 0.6, with the
 # chosen model options and the paper's noise level (variant below).
