@@ -87,7 +87,7 @@ def build_isa(build_flags: str, cpu: tuple[str, int]) -> tuple[str, int]:
     else:
         name, bits = "sse2", 128
         for isa, flag in _ISA_FLAGS.items():
-            if flag in words or f"-march={isa}" in words:
+            if flag in words:
                 name, bits = isa, 512 if isa == "avx512" else 256
                 break
     prefer = [w.split("=", 1)[1] for w in words if w.startswith("-mprefer-vector-width=")]
