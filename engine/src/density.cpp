@@ -329,6 +329,76 @@ void velocity_gradient_from_buffer(Particles& p, std::size_t i, const DensityBuf
   store_velocity_gradient(p, i, div, cx, cy, cz);
 }
 
+// Per-thread scratch of the Newton solves, and what they count.
+struct SolveScratch {
+  std::vector<NeighbourCell> wide_cells;
+  Candidates cand, near, wide_cand;
+};
+struct SolveCounts {
+  long iterations = 0, wide = 0;
+  bool too_wide = false;  // the h for n_ngb neighbours would exceed the box
+};
+
+// h_i, rho_i and drho_i/dh_i (with velocity_gradient also div v and curl v) of particle
+// i of cell c, whose sums at the predicted h missed the tolerance: Newton over the near
+// candidates in the cell's buffer (within `radius` of the cell), over the whole buffer if
+// h grows past them, and over ever wider searches in the rare case that it grows past
+// the buffer.
+SolveCounts solve_particle(Particles& p, const CellGrid& grid, int c, std::size_t i, double radius,
+                           const DensityBuffer& buf, int n_ngb, double h_tolerance,
+                           bool velocity_gradient, std::vector<double>& drho_dh, SolveScratch& s) {
+  constexpr double k4pi3 = 4.0 * kPi / 3.0;
+  const double box_min = std::min({grid.box()[0], grid.box()[1], grid.box()[2]});
+  SolveCounts n;
+  const double target = n_ngb * p.mass[i];
+  // The first Newton step comes free from the sums of the first pass.
+  const double h0 = p.h[i], rho0 = p.rho[i];
+  const double g = k4pi3 * h0 * h0 * h0 * rho0 - target;
+  const double dg = 4.0 * kPi * h0 * h0 * rho0 + k4pi3 * h0 * h0 * h0 * drho_dh[i];
+  const double h1 = dg > 0.0 ? std::clamp(h0 - g / dg, 0.5 * h0, 1.5 * h0) : h0;
+  // The root lies close to h1: solve first over the candidates within a margin
+  // of it (a few hundred), and over the whole buffer only if h must grow past it.
+  const double r_near = std::min(radius, kNearMargin * std::max(h0, h1));
+  near_candidates(p, i, buf, r_near, s.near);
+  HSolution sol = solve_smoothing_length(s.near, h1, target, r_near, h_tolerance);
+  bool from_near = true;
+  if (sol.status == SolveStatus::needs_wider_search && r_near < radius) {
+    n.iterations += sol.iterations;
+    distances_from_buffer(p, i, buf, s.cand);
+    sol = solve_smoothing_length(s.cand, sol.h, target, radius, h_tolerance);
+    from_near = false;
+  }
+  double r_wide = radius;
+  while (sol.status == SolveStatus::needs_wider_search && r_wide < box_min) {
+    // Rare slow path: this particle's h grew past the cell's search radius. A
+    // kernel wider than half the box sees several images of a neighbour (and
+    // of itself); neighbour_cells lists every one of them.
+    ++n.wide;
+    r_wide = std::min(2.0 * r_wide, box_min);
+    grid.neighbour_cells(c, r_wide, s.wide_cells);
+    gather_candidates(p, grid, i, r_wide, s.wide_cells, s.wide_cand);
+    sol = solve_smoothing_length(s.wide_cand, sol.h, target, r_wide, h_tolerance);
+    n.iterations += sol.iterations;
+  }
+  n.iterations += sol.iterations;
+  if (sol.status == SolveStatus::needs_wider_search) n.too_wide = true;
+  p.h[i] = sol.h;
+  p.rho[i] = sol.rho;
+  drho_dh[i] = sol.drho_dh;
+  if (velocity_gradient) {
+    if (r_wide > radius) {
+      velocity_gradient_of(p, grid, i, s.wide_cells);
+    } else {
+      if (!from_near) {  // every place in the buffer
+        s.near.count = s.cand.size();
+        std::iota(s.near.index.begin(), s.near.index.begin() + s.near.count, 0U);
+      }
+      velocity_gradient_from_buffer(p, i, buf, s.near.index.data(), s.near.count);
+    }
+  }
+  return n;
+}
+
 }  // namespace
 
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
@@ -342,12 +412,11 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
   long iterations = static_cast<long>(p.n), wide = 0;
   long too_wide = -1;  // a particle whose h would exceed the box
   const int n_cells = grid.n_cells();
-  const double box_min = std::min({grid.box()[0], grid.box()[1], grid.box()[2]});
 #pragma omp parallel reduction(+ : iterations, wide) reduction(max : too_wide)
   {
-    std::vector<NeighbourCell> cells, wide_cells;
+    std::vector<NeighbourCell> cells;
     DensityBuffer buf;
-    Candidates cand, near, wide_cand;
+    SolveScratch scratch;
 #pragma omp for schedule(dynamic, 4)
     for (int c = 0; c < n_cells; ++c) {
       const std::size_t begin = grid.cell_begin(c), end = grid.cell_end(c);
@@ -367,53 +436,11 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
         fill_buffer(p, grid, c, radius, cells, velocity_gradient, buf);
         for (std::size_t i = begin; i < end; ++i) {
           if (converged(i)) continue;
-          const double target = n_ngb * p.mass[i];
-          // The first Newton step comes free from the sums of the first pass.
-          const double h0 = p.h[i], rho0 = p.rho[i];
-          const double g = k4pi3 * h0 * h0 * h0 * rho0 - target;
-          const double dg = 4.0 * kPi * h0 * h0 * rho0 + k4pi3 * h0 * h0 * h0 * drho_dh[i];
-          const double h1 = dg > 0.0 ? std::clamp(h0 - g / dg, 0.5 * h0, 1.5 * h0) : h0;
-          // The root lies close to h1: solve first over the candidates within a margin
-          // of it (a few hundred), and over the whole buffer only if h must grow past it.
-          const double r_near = std::min(radius, kNearMargin * std::max(h0, h1));
-          near_candidates(p, i, buf, r_near, near);
-          HSolution sol = solve_smoothing_length(near, h1, target, r_near, h_tolerance);
-          bool from_near = true;
-          if (sol.status == SolveStatus::needs_wider_search && r_near < radius) {
-            iterations += sol.iterations;
-            distances_from_buffer(p, i, buf, cand);
-            sol = solve_smoothing_length(cand, sol.h, target, radius, h_tolerance);
-            from_near = false;
-          }
-          double r_wide = radius;
-          while (sol.status == SolveStatus::needs_wider_search && r_wide < box_min) {
-            // Rare slow path: this particle's h grew past the cell's search radius. A
-            // kernel wider than half the box sees several images of a neighbour (and
-            // of itself); neighbour_cells lists every one of them.
-            ++wide;
-            r_wide = std::min(2.0 * r_wide, box_min);
-            grid.neighbour_cells(c, r_wide, wide_cells);
-            gather_candidates(p, grid, i, r_wide, wide_cells, wide_cand);
-            sol = solve_smoothing_length(wide_cand, sol.h, target, r_wide, h_tolerance);
-            iterations += sol.iterations;
-          }
-          iterations += sol.iterations;
-          if (sol.status == SolveStatus::needs_wider_search)
-            too_wide = std::max(too_wide, static_cast<long>(i));
-          p.h[i] = sol.h;
-          p.rho[i] = sol.rho;
-          drho_dh[i] = sol.drho_dh;
-          if (velocity_gradient) {
-            if (r_wide > radius) {
-              velocity_gradient_of(p, grid, i, wide_cells);
-            } else {
-              if (!from_near) {  // every place in the buffer
-                near.count = cand.size();
-                std::iota(near.index.begin(), near.index.begin() + near.count, 0U);
-              }
-              velocity_gradient_from_buffer(p, i, buf, near.index.data(), near.count);
-            }
-          }
+          const SolveCounts n = solve_particle(p, grid, c, i, radius, buf, n_ngb, h_tolerance,
+                                               velocity_gradient, drho_dh, scratch);
+          iterations += n.iterations;
+          wide += n.wide;
+          if (n.too_wide) too_wide = std::max(too_wide, static_cast<long>(i));
         }
       }
       for (std::size_t i = begin; i < end; ++i) {

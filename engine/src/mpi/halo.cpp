@@ -52,26 +52,14 @@ std::vector<unsigned char> near_cells(const Domain& d, bool mine, double radius)
   return mask;
 }
 
-}  // namespace
-
-void Halo::exchange(Particles& p, const Domain& d, double margin) {
-  const auto t0 = Clock::now();
-  const int size = d.size(), me = d.rank(), n_cells = d.n_cells();
+// The targets of each of this rank's cells, from both sides of a pair: remote cells whose
+// reach margin * H covers the cell, and remote cells within the cell's own reach.
+// local_h: the largest h of this rank's particles in each cell; H: of every rank's.
+std::vector<std::vector<Target>> halo_targets(const Domain& d, const std::vector<double>& local_h,
+                                              const std::vector<double>& H, double margin) {
+  const int me = d.rank(), n_cells = d.n_cells();
   const auto& nc = d.cells_per_side();
   const auto& cs = d.cell_size();
-  n_owned_ = p.n;
-  // The largest predicted h in every cell, known to every rank.
-  std::vector<int> cell(p.n);
-  std::vector<double> local_h(n_cells, 0.0), H(n_cells, 0.0);
-  for (std::size_t i = 0; i < p.n; ++i) {
-    cell[i] = d.cell_of(p.pos.x()[i], p.pos.y()[i], p.pos.z()[i]);
-    local_h[cell[i]] = std::max(local_h[cell[i]], p.h[i]);
-  }
-  MPI_Allreduce(local_h.data(), H.data(), n_cells, MPI_DOUBLE, MPI_MAX, d.comm());
-  const auto t_select = Clock::now();
-
-  // Targets of each of this rank's cells, from both sides of a pair: remote cells whose
-  // reach margin * H covers the cell, and remote cells within the cell's own reach.
   std::vector<std::vector<Target>> targets(n_cells);
   auto coords = [&](int c) {
     return std::array<int, 3>{c / (nc[1] * nc[2]), (c / nc[2]) % nc[1], c % nc[2]};
@@ -132,6 +120,27 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
       });
     }
   }
+  return targets;
+}
+
+}  // namespace
+
+void Halo::exchange(Particles& p, const Domain& d, double margin) {
+  const auto t0 = Clock::now();
+  const int size = d.size(), n_cells = d.n_cells();
+  const auto& cs = d.cell_size();
+  n_owned_ = p.n;
+  // The largest predicted h in every cell, known to every rank.
+  std::vector<int> cell(p.n);
+  std::vector<double> local_h(n_cells, 0.0), H(n_cells, 0.0);
+  for (std::size_t i = 0; i < p.n; ++i) {
+    cell[i] = d.cell_of(p.pos.x()[i], p.pos.y()[i], p.pos.z()[i]);
+    local_h[cell[i]] = std::max(local_h[cell[i]], p.h[i]);
+  }
+  MPI_Allreduce(local_h.data(), H.data(), n_cells, MPI_DOUBLE, MPI_MAX, d.comm());
+  const auto t_select = Clock::now();
+
+  const std::vector<std::vector<Target>> targets = halo_targets(d, local_h, H, margin);
 
   // Every particle against its cell's targets, each particle at most once per rank.
   send_.assign(size, {});
