@@ -80,14 +80,15 @@ def test_study_overrides_select_by_point_and_trim_snapshots() -> None:
     study = _study()
     T0 = grid.fmt(study["output"]["snapshots"]["T0"][0])
     study["overrides"] = [
-        {"match": {"T0": float(T0), "thermostat": "scaling"}, "run": {"time": {"t_max": 0.75}}},
+        {"match": {"T0": float(T0), "thermostat": "scaling"}, "run": {"time": {"t_max": 1.9}}},
         {"match": {"seed": 2}, "run": {"threads": 3}},
     ]
     hit = grid.study_run_config(
         study, T0=T0, thermostat="scaling", tau="0", seed="1", n_ngb="40", dt_max="0.005"
     )
-    assert hit["time"]["t_max"] == 0.75
-    assert hit["output"]["snapshots"] == [t for t in (0.5, 1.0, 1.5) if t <= 0.75]
+    times = study["output"]["snapshots"]["times"]
+    assert hit["time"]["t_max"] == 1.9
+    assert hit["output"]["snapshots"] == [t for t in times if t <= 1.9] != times
     assert "threads" not in hit
     miss = grid.study_run_config(
         study, T0=T0, thermostat="none", tau="inf", seed="2", n_ngb="40", dt_max="0.005"

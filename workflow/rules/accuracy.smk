@@ -29,8 +29,12 @@ rule work_precision:
             )
             for problem in ACCURACY_PROBLEMS
         },
+        # The glasses of the sweeps (made by this engine: remade with the sweep).
+        glasses=directory(ACCURACY_GLASSES),
     log:
         f"results/logs/accuracy/budget~{ACCURACY['budget']}/work_precision.log",
+    benchmark:
+        f"results/benchmarks/accuracy/budget~{ACCURACY['budget']}/work_precision.tsv"
     params:
         engine=ENGINE_ID,
         code=module_code("spinodal.validation.work_precision"),
@@ -54,8 +58,11 @@ rule stability_map:
             subcategory="Stability",
             labels={"figure": "stability map"},
         ),
+        glasses=directory(STABILITY_GLASSES),
     log:
         f"results/logs/stability/budget~{ACCURACY['stability_budget']}/stability_map.log",
+    benchmark:
+        f"results/benchmarks/stability/budget~{ACCURACY['stability_budget']}/stability_map.tsv"
     params:
         engine=ENGINE_ID,
         code=module_code("spinodal.validation.stability"),

@@ -11,7 +11,7 @@ import yaml
 from snakemake.exceptions import WorkflowError
 
 FIGURES = [f"fig{i}" for i in range(1, 10)]
-TABLES = ["table1", "table2"]
+TABLES = ["table1", "table2", "fidelity"]
 STUDY = "results/study.nc"
 
 RESOLUTION = config["resolution"]
@@ -174,6 +174,12 @@ STABILITY_DIR = "results/stability/budget~{}".format(ACCURACY["stability_budget"
 # them): no rule but the publishing one writes into the tracked docs/.
 PAGES = "results/docs"
 DOCS_ACCURACY = f"{PAGES}/accuracy"
+
+
+def published(outputs):
+    """Where a page's files (under PAGES) are published: the same path under docs/."""
+    return [str(Path("docs") / Path(f).relative_to(PAGES)) for f in outputs]
+
 ACCURACY_GLASSES = "results/accuracy/glasses"
 STABILITY_GLASSES = "results/stability/glasses"
 # minutes of a sweep as a cluster job (the SLURM profile's default is 30)

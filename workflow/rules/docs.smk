@@ -23,23 +23,20 @@ rule study_page:
     log:
         "results/logs/docs/study.log",
     params:
-        page=STUDY_PAGE,
+        page=lambda wildcards, output: str(Path(output.figures[0]).parent),
+    conda:
+        "../envs/spinodal.yaml"
     shell:
         "cp {input.figures} {input.tables} {params.page}/ > {log} 2>&1"
 
 
 # Each publishing target: the files of docs/ it writes (from the same path in PAGES).
 DOC_PAGES = {
-    "study": rules.study_page.output,
-    "accuracy": rules.accuracy.output,
-    "paper_check": rules.paper_check.output,
-    "model_study": rules.model_study.output,
+    "study": published(rules.study_page.output),
+    "accuracy": published(rules.accuracy.output),
+    "paper_check": published(rules.paper_check.output),
+    "model_study": published(rules.model_study.output),
 }
-
-
-def published(page):
-    """The docs/ files of one page: the page's files under docs/ instead of PAGES."""
-    return ["docs/" + str(Path(f).relative_to(PAGES)) for f in DOC_PAGES[page]]
 
 
 rule publish_page:
@@ -47,12 +44,16 @@ rule publish_page:
         f"{PAGES}/{{page}}/{{name}}",
     output:
         "docs/{page}/{name}",
+    log:
+        "results/logs/docs/publish/{page}/{name}.log",
     wildcard_constraints:
         page="study|accuracy|paper_check",
         name=r"[^/]+",
     localrule: True
+    conda:
+        "../envs/spinodal.yaml"
     shell:
-        "cp {input} {output}"
+        "cp {input} {output} > {log} 2>&1"
 
 
 for page in DOC_PAGES:
@@ -61,10 +62,10 @@ for page in DOC_PAGES:
         name:
             f"publish_{page}"
         input:
-            published(page),
+            DOC_PAGES[page],
         localrule: True
 
 
 rule publish_docs:
     input:
-        [f for page in DOC_PAGES for f in published(page)],
+        [f for files in DOC_PAGES.values() for f in files],

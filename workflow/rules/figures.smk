@@ -20,6 +20,8 @@ for figure in FIGURES:
             ),
         log:
             f"results/logs/figures/{figure}.log",
+        benchmark:
+            f"results/benchmarks/figures/{figure}.tsv"
         params:
             name=figure,
             T0=FIG_T0,

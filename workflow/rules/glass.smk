@@ -6,6 +6,8 @@ rule glass:
         "results/glass/N~{N}/ngb~{ngb}/seed~{seed}/glass.nc",
     log:
         "results/logs/glass/N~{N}/ngb~{ngb}/seed~{seed}.log",
+    benchmark:
+        "results/benchmarks/glass/N~{N}/ngb~{ngb}/seed~{seed}.tsv"
     wildcard_constraints:
         N=r"\d+",
         ngb=r"\d+",

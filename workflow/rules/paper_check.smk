@@ -29,6 +29,8 @@ rule paper_check_run:
         f"{PC_DIR}/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/run.nc",
     log:
         f"results/logs/paper_check/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.log",
+    benchmark:
+        f"results/benchmarks/paper_check/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.tsv"
     wildcard_constraints:
         seed=r"\d+",
         thermostat="timescale|scaling|none",

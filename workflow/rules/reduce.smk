@@ -8,6 +8,8 @@ rule reduce:
         STUDY,
     log:
         "results/logs/reduce.log",
+    benchmark:
+        "results/benchmarks/reduce.tsv"
     params:
         code=command_code("spinodal.analysis.study"),
     conda:

@@ -28,6 +28,8 @@ rule run:
         "results/runs/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/run.nc",
     log:
         "results/logs/runs/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/run.log",
+    benchmark:
+        "results/benchmarks/runs/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/run.tsv"
     wildcard_constraints:
         N=r"\d+",
         ngb=r"\d+",

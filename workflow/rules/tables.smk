@@ -20,6 +20,8 @@ for table in TABLES:
             ),
         log:
             f"results/logs/tables/{table}.log",
+        benchmark:
+            f"results/benchmarks/tables/{table}.tsv"
         params:
             name=table,
             code=command_code("spinodal.paper.tables"),
