@@ -159,6 +159,23 @@ register_accounts() {
   done
 }
 
+# /etc/slurm/slurm.conf must be free, or a link of this script's: to this state directory,
+# or to one whose cluster is gone. One cluster at a time (the ports are fixed).
+check_system_conf() {
+  [[ -e "$SYSTEM_CONF" || -L "$SYSTEM_CONF" ]] || return 0
+  [[ -L "$SYSTEM_CONF" ]] || refuse "$SYSTEM_CONF exists: this machine has a SLURM of its own"
+  local target other pid
+  target="$(readlink "$SYSTEM_CONF")"
+  [[ "$target" == "$SLURM_CONF" ]] && return 0
+  [[ "$target" == */etc/slurm.conf ]] || refuse "$SYSTEM_CONF links to $target: this machine has a SLURM of its own"
+  other="${target%/etc/slurm.conf}"
+  pid="$(cat "$other/run/slurmctld.pid" 2>/dev/null || true)"
+  if [[ -n "$pid" ]] && kill -0 "$pid" 2>/dev/null; then
+    die "another cluster runs from $other: stop it first (SPINODAL_SLURM_DIR=$other $0 stop)"
+  fi
+  rm -f "$SYSTEM_CONF"
+}
+
 start() {
   [[ "$(id -u)" == 0 ]] || refuse "must be root (the daemons run as root and install packages)"
   if alive slurmctld || alive slurmd; then
@@ -166,9 +183,7 @@ start() {
     status
     return 0
   fi
-  if [[ -e "$SYSTEM_CONF" || -L "$SYSTEM_CONF" ]] && [[ "$(readlink "$SYSTEM_CONF")" != "$SLURM_CONF" ]]; then
-    refuse "$SYSTEM_CONF exists and is not this cluster's: this machine has a SLURM of its own"
-  fi
+  check_system_conf
   install_packages
   PATH="$PATH:/usr/sbin:/sbin"
   # Leftovers of a start that failed half-way, or of a cluster not stopped by `stop`.
