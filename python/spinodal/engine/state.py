@@ -25,11 +25,9 @@ def by_id(sim: _engine.Simulation, name: str) -> np.ndarray | None:
     return out
 
 
-# Arrays that make up the engine's state, enough to continue a run to the bit.
-STATE_ARRAYS = (
-    "pos", "vel", "u", "mass", "h", "rho", "f", "P", "T", "c", "acc", "dudt", "vsig", "drho_dt",
-    "rho_rate_prev",
-)  # fmt: skip
+# Arrays that make up the engine's state, enough to continue a run to the bit: the fields
+# the engine declares saved (engine/include/spinodal/particle_fields.hpp).
+STATE_ARRAYS = tuple(f["name"] for f in _engine.particle_fields() if f["saved"])
 
 
 def save_state(sim: _engine.Simulation) -> dict[str, np.ndarray | float | int]:
