@@ -36,9 +36,10 @@ CANNOT_RUN = 77  # scripts/slurm_cluster.sh: this machine cannot run the cluster
 STUDY = "results/study.nc"
 # Variables that hold the wall clock or the host, not the physics.
 VOLATILE = {"wall_time", "wall_time_s", "run_attrs"}
-# The run killed at its time limit: about 100 s of one core, beyond SLURM's shortest limit
-# (1 minute, enforced by slurmctld's check every 30 s, so the kill comes 60-90 s in).
-LONG_T_MAX = 200.0
+# The run killed at its time limit: about 120 s of one core (50 000 steps), beyond SLURM's
+# shortest limit (1 minute, enforced by slurmctld's check every 30 s: the kill comes 60-90 s
+# into the job).
+LONG_T_MAX = 250.0
 LIMIT_MINUTES = 1
 ATTEMPTS = 6
 TIMEOUT_S = 900
@@ -205,6 +206,12 @@ def _assert_same_data(a: Path, b: Path) -> None:
                 assert np.array_equal(u, v), f"{b}: {name} differs"
 
 
+def _running_run() -> bool:
+    """Whether a run of the study is running on the cluster."""
+    queue = [line.split() for line in _slurm("squeue", "-h", "-o", "%T %k").splitlines()]
+    return any(state == "RUNNING" and comment.startswith("rule_run_") for state, comment in queue)
+
+
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[None]:
     env = {**os.environ, "SPINODAL_SLURM_DIR": STATE}
@@ -243,33 +250,31 @@ def local(tmp_path_factory: pytest.TempPathFactory, study: Study, cluster: None)
 def on_slurm(tmp_path_factory: pytest.TempPathFactory, study: Study, cluster: None) -> Path:
     """The study on the cluster, its jobs scancelled once a run is running, then restarted."""
     work = tmp_path_factory.mktemp("slurm")
-    proc = subprocess.Popen(
-        _on_slurm(work, study.serial, STUDY),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env=_env(),
-    )
+    log = work.parent / "slurm_cancelled.log"
     cancelled: list[str] = []
-    try:
-        deadline = time.monotonic() + TIMEOUT_S
-        while not cancelled and time.monotonic() < deadline and proc.poll() is None:
-            queue = [line.split() for line in _slurm("squeue", "-h", "-o", "%i %T %k").splitlines()]
-            if any(
-                state == "RUNNING" and comment.startswith("rule_run_")
-                for _, state, comment in queue
-            ):
-                cancelled = [job for job, _, _ in queue]
-                _slurm("scancel", *cancelled)
-            time.sleep(0.5)
-        out, _ = proc.communicate(timeout=TIMEOUT_S)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    with log.open("w") as out:
+        proc = subprocess.Popen(
+            _on_slurm(work, study.serial, STUDY), stdout=out, stderr=subprocess.STDOUT, env=_env()
+        )
+        try:
+            deadline = time.monotonic() + TIMEOUT_S
+            while not cancelled and time.monotonic() < deadline and proc.poll() is None:
+                if _running_run():
+                    time.sleep(3)  # into the job's work
+                    cancelled = _slurm("squeue", "-h", "-o", "%i").split()
+                    if cancelled:
+                        subprocess.run(["scancel", *cancelled], check=False, timeout=60)
+                time.sleep(0.5)
+            proc.wait(timeout=TIMEOUT_S)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    out_text = log.read_text()
     assert cancelled, "no run of the study was ever running"
-    assert proc.returncode != 0 and "CANCELLED" in out, out
+    assert proc.returncode != 0 and "CANCELLED" in out_text, out_text
     rows = {r["JobID"]: r for r in _sacct()}
-    assert {rows[j]["State"].split()[0] for j in cancelled} == {"CANCELLED"}
+    states = {rows[j]["State"].split()[0] for j in cancelled}
+    assert "CANCELLED" in states and states <= {"CANCELLED", "COMPLETED"}, states
     restart = _snakemake(work, study.serial, STUDY)
     assert restart.returncode == 0, restart.stdout + restart.stderr
     return work

@@ -19,6 +19,11 @@ show-failed-logs: true
 # The plugin's first status query after a submission (its default, 40 s, suits a big
 # cluster's scheduler, not a job of a few seconds).
 slurm-init-seconds-before-status-checks: 2
+# Job states from squeue, not sacct: sacct reports a scancelled job as "CANCELLED by
+# <uid>", which snakemake-executor-plugin-slurm 2.8.0 does not take for a failure, so
+# Snakemake would wait for it forever; squeue says "CANCELLED" (and keeps finished jobs
+# for MinJobAge, 300 s here, beyond the plugin's longest pause between queries, 180 s).
+slurm-status-command: squeue
 
 default-resources:
   slurm_account: spinodal

@@ -12,6 +12,11 @@ retries: 1
 rerun-incomplete: true
 printshellcmds: true
 show-failed-logs: true
+# Job states from squeue, not sacct: sacct reports a scancelled job as "CANCELLED by
+# <uid>", which snakemake-executor-plugin-slurm 2.8.0 does not take for a failure (Snakemake
+# would wait for it forever). squeue needs the site's MinJobAge above 180 s (the plugin's
+# longest pause between queries; SLURM's default is 300 s).
+slurm-status-command: squeue
 
 default-resources:
   # slurm_account: "myaccount"
@@ -21,7 +26,9 @@ default-resources:
 
 # Threads per job (OpenMP); cpus_per_task follows the threads. A run is an MPI job when
 # the study config sets mpi.ranks > 1 (config/paper.yaml: 4): --ntasks=ranks, each task
-# --cpus-per-task=threads, started inside the job by mpi.launcher (srun --mpi=pmix).
+# --cpus-per-task=threads, started inside the job by mpi.launcher (srun --mpi=pmix: Slurm's
+# PMIx plugin serves the Open MPI 5 of the PyPI wheel, each rank a task of the step;
+# docs/cluster.md, checked on a local cluster by tests/python/test_slurm.py).
 set-threads:
   glass: 16
   run: 16
