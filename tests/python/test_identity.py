@@ -135,7 +135,11 @@ def test_changed_sources_make_the_engine_stale(tmp_path: Path) -> None:
     """What scripts/bootstrap.sh (--check-install) and the workflow (--source) test."""
     root = _fake_checkout(tmp_path)
     source = root / "engine" / "src" / "forces.cpp"
-    source.write_text(source.read_text() + "\n// edited\n")
+    text = source.read_text()
+    # A comment is not the engine: the installed one still matches (if it matched before).
+    source.write_text(text + "\n// edited\n")
+    assert identity.source_hash(root) == identity.source_hash(REPO)
+    source.write_text(text + "\nnamespace { int edited; }\n")
     for flag in ("--source", "--check-install"):
         proc = subprocess.run(  # noqa: S603
             [sys.executable, "-m", "spinodal.engine.identity", flag, str(root)],

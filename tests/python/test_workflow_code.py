@@ -83,7 +83,8 @@ def test_editing_a_figure_redraws_the_figures_with_the_new_code(copy: Copy) -> N
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     after = {f.name: _png_size(f) for f in figures.glob("*.png")}
     assert after["fig2.png"][0] == before["fig2.png"][0]
-    assert after["fig2.png"][1] == pytest.approx(2 * before["fig2.png"][1], abs=2)
+    # (twice the height to the layout's rounding: constrained layout places the axes anew)
+    assert after["fig2.png"][1] == pytest.approx(2 * before["fig2.png"][1], rel=0.02)
     assert {k: v for k, v in after.items() if k != "fig2.png"} == {
         k: v for k, v in before.items() if k != "fig2.png"
     }
@@ -129,5 +130,5 @@ def test_a_code_edit_in_the_engine_reruns_the_simulations(copy: Copy) -> None:
     plan = copy.plan()
     assert plan == {
         "glass": 1, "run": 8, "reduce": 1, **{f"figure_fig{i}": 1 for i in range(1, 10)},
-        "table_table1": 1, "table_table2": 1, "all": 1, "total": 23,
+        "table_table1": 1, "table_table2": 1, "all": 1, "total": 22,
     }  # fmt: skip
