@@ -17,7 +17,7 @@ from typing import Any
 
 import pandas as pd
 
-from spinodal import _engine
+from spinodal.engine.identity import engine_identity
 from spinodal.validation.stability import study_range_failures
 
 PROBLEM_TEXT = {
@@ -47,7 +47,7 @@ def _git_commit() -> str:
 
 
 def _engine_text() -> str:
-    info = _engine.build_info()
+    info = engine_identity()
     return f"{info['compiler']},{info['flags']}"
 
 

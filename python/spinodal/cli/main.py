@@ -71,8 +71,8 @@ def _run(args: argparse.Namespace) -> int:
 def _abort_other_ranks(code: int, traceback: bool = False) -> None:
     """Across MPI ranks, a failure on one rank ends the job (spinodal.engine.mpi): the other ranks
     would otherwise wait for this one forever."""
-    from spinodal import _engine
     from spinodal.engine import mpi
+    from spinodal.engine.params import abort_mpi
 
     if not mpi.distributed():
         return
@@ -81,7 +81,7 @@ def _abort_other_ranks(code: int, traceback: bool = False) -> None:
 
         tb.print_exc()
     sys.stderr.flush()
-    _engine.abort_mpi(code)
+    abort_mpi(code)
 
 
 def version_text() -> str:

@@ -14,7 +14,14 @@ from spinodal.ic.conditions import InitialConditions
 NumericalError = _engine.NumericalError
 Simulation = _engine.Simulation
 
-__all__ = ["NumericalError", "Simulation", "make_params", "make_simulation"]
+__all__ = [
+    "NumericalError",
+    "Simulation",
+    "abort_mpi",
+    "make_params",
+    "make_simulation",
+    "max_threads",
+]
 
 _KINDS = {
     "none": _engine.ThermostatKind.none,
@@ -70,3 +77,13 @@ def make_simulation(
     """A simulation of the particles of ``ic`` (densities and forces computed); with
     ``distributed``, one run across the MPI ranks (every rank passes all particles)."""
     return _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, params, distributed)
+
+
+def max_threads() -> int:
+    """The OpenMP threads a run with ``threads: 0`` uses (every core)."""
+    return int(_engine.build_info()["max_threads"])
+
+
+def abort_mpi(code: int) -> None:
+    """End every rank of the MPI job with exit status ``code`` (a failure on one rank)."""
+    _engine.abort_mpi(code)

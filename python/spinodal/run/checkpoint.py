@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from spinodal import _engine
 from spinodal.config.model import RunConfig
 from spinodal.engine import identity
+from spinodal.engine.params import Simulation as EngineSimulation
 from spinodal.engine.state import save_state
 from spinodal.ic.conditions import InitialConditions
 from spinodal.io.atomic import atomic_output
@@ -53,7 +53,7 @@ def changed_keys(old: Any, new: Any, prefix: str = "") -> list[str]:
 
 def write_checkpoint(
     path: Path,
-    sim: _engine.Simulation,
+    sim: EngineSimulation,
     record: Record,
     next_stop: int,
     wall: float,

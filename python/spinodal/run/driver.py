@@ -29,8 +29,8 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
-from spinodal import _engine
 from spinodal.engine import mpi
+from spinodal.engine.params import Simulation as EngineSimulation
 from spinodal.engine.state import load_state
 from spinodal.run import outputs
 from spinodal.run.checkpoint import Checkpoint, checkpoint_path, write_checkpoint
@@ -142,7 +142,7 @@ class Run:
         return self.out
 
     def _advance(
-        self, sim: _engine.Simulation, record: Record, next_stop: int, wall_before: float
+        self, sim: EngineSimulation, record: Record, next_stop: int, wall_before: float
     ) -> float:
         """Advance through the stops from ``next_stop``, recording at each; checkpoint on
         the wall-time interval and on a signal. Returns the run's wall time."""
@@ -167,12 +167,12 @@ class Run:
             record.record(sim, stop, wall_before + time.perf_counter() - start, self.root)
         return wall_before + time.perf_counter() - start
 
-    def _checkpoint(self, sim: _engine.Simulation, record: Record, k: int, wall: float) -> None:
+    def _checkpoint(self, sim: EngineSimulation, record: Record, k: int, wall: float) -> None:
         ic = self.simulation.initial_conditions
         write_checkpoint(self.checkpoint, sim, record, k, wall, ic, self.root)
 
     def _progress(
-        self, sim: _engine.Simulation, t_start: float, t_max: float, wall: float, wall_now: float
+        self, sim: EngineSimulation, t_start: float, t_max: float, wall: float, wall_now: float
     ) -> None:
         rate = (sim.time - t_start) / wall_now if wall_now > 0 else 0.0
         eta = (t_max - sim.time) / rate if rate > 0 else math.inf

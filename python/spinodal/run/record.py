@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from spinodal import _engine
 from spinodal.analysis import diagnostics as diag
 from spinodal.config.model import RunConfig
 from spinodal.engine import identity
+from spinodal.engine.params import Simulation as EngineSimulation
+from spinodal.engine.params import max_threads
 from spinodal.engine.state import by_id
 from spinodal.ic.conditions import InitialConditions
 from spinodal.ic.noise import NoiseRecord
@@ -68,7 +69,7 @@ def histogram_edges(config: RunConfig) -> np.ndarray:
 
 
 def engine_diagnostics(
-    sim: _engine.Simulation, rho_threshold: float, hist_edges: np.ndarray
+    sim: EngineSimulation, rho_threshold: float, hist_edges: np.ndarray
 ) -> dict[str, Any] | None:
     """The diagnostics of a run file at the engine's current time, from its arrays in
     internal order (so to the bit what a run records). Across ranks every rank calls it
@@ -125,7 +126,7 @@ class Record:
         self.snapshots: dict[str, list[np.ndarray]] = {k: [] for k in SNAPSHOT_FIELDS}
 
     # ----------------------------------------------------------------------------------
-    def record(self, sim: _engine.Simulation, t: float, wall: float, root: bool) -> None:
+    def record(self, sim: EngineSimulation, t: float, wall: float, root: bool) -> None:
         """Record what is due at stop ``t`` (every rank calls it; rank 0 keeps the data)."""
         if _at(t, self.times):
             d = engine_diagnostics(sim, self.rho_threshold, self.hist_edges)
@@ -158,7 +159,7 @@ class Record:
     def write(
         self,
         out: Path,
-        sim: _engine.Simulation,
+        sim: EngineSimulation,
         wall: float,
         ic: InitialConditions,
         noise: NoiseRecord | None,
@@ -184,7 +185,7 @@ class Record:
 
 def run_attributes(
     cfg: RunConfig,
-    sim: _engine.Simulation,
+    sim: EngineSimulation,
     wall: float,
     ic: InitialConditions,
     noise: NoiseRecord | None,
@@ -194,7 +195,7 @@ def run_attributes(
         cfg.to_yaml(),
         identity.engine_identity(),
         wall,
-        threads=cfg.threads or int(_engine.build_info()["max_threads"]),
+        threads=cfg.threads or max_threads(),
         ranks=sim.ranks,
     )
     T0 = cfg.quench.T0 if cfg.quench is not None else cfg.thermostat.T0
@@ -223,7 +224,7 @@ def run_attributes(
     return attrs
 
 
-def _fields(sim: _engine.Simulation, names: tuple[str, ...]) -> dict[str, Any]:
+def _fields(sim: EngineSimulation, names: tuple[str, ...]) -> dict[str, Any]:
     """Particle fields for the diagnostics: the views, or across ranks gathered to rank 0
     (None elsewhere; every rank must call this)."""
     if not sim.distributed:

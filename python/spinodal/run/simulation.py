@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from spinodal import _engine
 from spinodal.config.model import RunConfig, check_against_initial_conditions, load_config
+from spinodal.engine.params import Simulation as EngineSimulation
 from spinodal.engine.params import make_params, make_simulation
 from spinodal.engine.state import by_id
 from spinodal.ic.checks import check_for_run
@@ -58,7 +58,7 @@ class Simulation:
     Attributes: ``config``, ``initial_conditions`` (what the run starts from, before the
     initial noise), ``noise`` (what the noise did, or None), ``notes`` (what the checks
     said: particles wrapped into the box, a u unused because of the quench) and
-    ``engine``, the compiled :class:`spinodal._engine.Simulation`.
+    ``engine``, the compiled engine's simulation (:data:`spinodal.engine.params.Simulation`).
     """
 
     def __init__(
@@ -74,7 +74,7 @@ class Simulation:
         self.initial_conditions = self._checked(ic)
         # The initial noise (spinodal.ic.noise) is part of the initial state.
         start, self.noise = apply_noise(self.initial_conditions, self.config)
-        self.engine: _engine.Simulation = make_simulation(
+        self.engine: EngineSimulation = make_simulation(
             start, make_params(self.config), distributed=distributed
         )
         if self.config.quench is not None:
