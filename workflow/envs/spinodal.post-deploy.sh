@@ -4,4 +4,7 @@
 set -euo pipefail
 SRC="${SPINODAL_SOURCE:-$PWD}"
 python -m pip install -r "$SRC/environment.txt"
-python -m pip install --no-build-isolation --no-deps "$SRC"
+# Editable, as scripts/bootstrap.sh installs it: the jobs run the checkout's Python code
+# (an edited module takes effect at once); the engine is built in a directory of its own.
+python -m pip install --no-build-isolation --no-deps --editable "$SRC" \
+  --config-settings=build-dir="$SRC/build/conda-{wheel_tag}"
