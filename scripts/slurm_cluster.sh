@@ -267,6 +267,11 @@ stop() {
       sleep 0.25
     done
   fi
+  # What the cluster ran, kept with the logs.
+  if alive slurmdbd; then
+    sacct -a -S 2000-01-01 -o JobID,State,Comment%60,Account,Partition,AllocCPUS,NTasks,ReqMem,Timelimit,Elapsed,ExitCode \
+      >"$STATE/log/sacct.txt" 2>&1 || true
+  fi
   local d
   for d in slurmd slurmctld slurmdbd mariadbd munged; do stop_daemon "$d"; done
   # The logs outlive the cluster (a failed start or test names its cause there).

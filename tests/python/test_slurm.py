@@ -12,12 +12,15 @@ cannot run here (not root, SLURM not installable).
 
 from __future__ import annotations
 
+import fcntl
 import os
 import re
 import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +46,7 @@ LONG_T_MAX = 250.0
 LIMIT_MINUTES = 1
 ATTEMPTS = 6
 TIMEOUT_S = 900
+LOCK_WAIT_S = 1800
 
 
 def _base() -> dict[str, Any]:
@@ -200,10 +204,10 @@ def _assert_same_data(a: Path, b: Path) -> None:
         for name in checked:
             u, v = x[name].values, y[name].values
             assert u.dtype == v.dtype and u.shape == v.shape, f"{b}: {name}"
-            if u.dtype.kind == "f":
-                assert np.array_equal(u.view(np.uint64), v.view(np.uint64)), f"{b}: {name} differs"
-            else:
+            if u.dtype.kind == "O":
                 assert np.array_equal(u, v), f"{b}: {name} differs"
+            else:  # the bytes: NaN payloads and signed zeros too
+                assert u.tobytes() == v.tobytes(), f"{b}: {name} differs"
 
 
 def _running_run() -> bool:
@@ -212,19 +216,45 @@ def _running_run() -> bool:
     return any(state == "RUNNING" and comment.startswith("rule_run_") for state, comment in queue)
 
 
+@contextmanager
+def _cluster_lock() -> Iterator[None]:
+    """One test session at a time on the machine's one cluster (its ports and
+    /etc/slurm/slurm.conf are the machine's): a second session waits for the first."""
+    with open(f"{STATE}.lock", "w") as lock:
+        deadline = time.monotonic() + LOCK_WAIT_S
+        while True:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    pytest.fail(f"the SLURM test cluster stayed busy for {LOCK_WAIT_S} s")
+                time.sleep(2)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[None]:
     env = {**os.environ, "SPINODAL_SLURM_DIR": STATE}
-    start = subprocess.run(
-        [str(CLUSTER), "start"], capture_output=True, text=True, env=env, timeout=900, check=False
-    )
-    if start.returncode == CANNOT_RUN:
-        pytest.skip(f"no SLURM cluster on this machine: {start.stderr.strip()}")
-    assert start.returncode == 0, start.stdout + start.stderr
-    try:
-        yield
-    finally:
-        subprocess.run([str(CLUSTER), "stop"], env=env, timeout=300, check=False)
+    with _cluster_lock():
+        start = subprocess.run(
+            [str(CLUSTER), "start"],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=900,
+            check=False,
+        )
+        if start.returncode == CANNOT_RUN:
+            pytest.skip(f"no SLURM cluster on this machine: {start.stderr.strip()}")
+        assert start.returncode == 0, start.stdout + start.stderr
+        try:
+            yield
+        finally:
+            subprocess.run([str(CLUSTER), "stop"], env=env, timeout=300, check=False)
 
 
 @pytest.fixture(scope="module")
@@ -232,10 +262,7 @@ def study(tmp_path_factory: pytest.TempPathFactory) -> Study:
     return Study(tmp_path_factory.mktemp("configs"))
 
 
-@pytest.fixture(scope="module")
-def local(tmp_path_factory: pytest.TempPathFactory, study: Study, cluster: None) -> Path:
-    """The same study, its long run and its MPI run, run locally (the reference)."""
-    work = tmp_path_factory.mktemp("local")
+def _run_locally(work: Path, study: Study) -> Path:
     targets = (STUDY, study.run(study.long_T0))
     proc = _snakemake(work, study.serial, *targets, "--cores", "2", slurm=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -244,6 +271,15 @@ def local(tmp_path_factory: pytest.TempPathFactory, study: Study, cluster: None)
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     return work
+
+
+@pytest.fixture(scope="module")
+def local(tmp_path_factory: pytest.TempPathFactory, study: Study) -> Iterator[Future[Path]]:
+    """The same study, its long run and its MPI run, run locally (the reference), beside
+    the cluster's jobs: much of a SLURM job's time is waiting (for the scheduler, for the
+    executor's next status query), not computing."""
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        yield pool.submit(_run_locally, tmp_path_factory.mktemp("local"), study)
 
 
 @pytest.fixture(scope="module")
@@ -281,13 +317,14 @@ def on_slurm(tmp_path_factory: pytest.TempPathFactory, study: Study, cluster: No
 
 
 def test_scancelled_study_restarts_to_the_local_results(
-    local: Path, on_slurm: Path, study: Study
+    local: Future[Path], on_slurm: Path, study: Study
 ) -> None:
     runs = study.runs(on_slurm)
-    assert runs and runs == study.runs(local)
+    ref = local.result(timeout=TIMEOUT_S)
+    assert runs and runs == study.runs(ref)
     for run in runs:
-        _assert_same_data(local / run, on_slurm / run)
-    _assert_same_data(local / STUDY, on_slurm / STUDY)
+        _assert_same_data(ref / run, on_slurm / run)
+    _assert_same_data(ref / STUDY, on_slurm / STUDY)
 
 
 def test_sacct_shows_each_job_with_its_resources(on_slurm: Path, study: Study) -> None:
@@ -302,7 +339,7 @@ def test_sacct_shows_each_job_with_its_resources(on_slurm: Path, study: Study) -
     assert "rule_reduce" not in rules
 
 
-def test_mpi_run_inside_the_job(local: Path, on_slurm: Path, study: Study) -> None:
+def test_mpi_run_inside_the_job(local: Future[Path], on_slurm: Path, study: Study) -> None:
     """One run over 2 ranks: a SLURM job of 2 tasks whose step srun started 2 ranks."""
     run = study.run(study.mpi_T0)
     proc = _snakemake(on_slurm, study.mpi["slurm"], run)
@@ -314,10 +351,10 @@ def test_mpi_run_inside_the_job(local: Path, on_slurm: Path, study: Study) -> No
     steps = {r["JobID"]: r for r in rows if r["JobID"].startswith(job["JobID"] + ".")}
     assert [s["NTasks"] for k, s in steps.items() if re.fullmatch(r"\d+\.\d+", k)] == ["2"], steps
     assert "[run] 2 MPI ranks" in (on_slurm / study.log(study.mpi_T0)).read_text()
-    _assert_same_data(local / run, on_slurm / run)
+    _assert_same_data(local.result(timeout=TIMEOUT_S) / run, on_slurm / run)
 
 
-def test_time_limit_then_resume(local: Path, on_slurm: Path, study: Study) -> None:
+def test_time_limit_then_resume(local: Future[Path], on_slurm: Path, study: Study) -> None:
     """A run longer than its time limit is killed (TIMEOUT) after writing its checkpoint;
     each rerun resumes from the last checkpoint, further on, until the run is done, and the
     run file is the uninterrupted run's."""
@@ -348,7 +385,7 @@ def test_time_limit_then_resume(local: Path, on_slurm: Path, study: Study) -> No
     states = [j["State"] for j in _jobs_of(_sacct(), study.long_T0)]
     assert states == ["TIMEOUT"] * len(resumed_at) + ["COMPLETED"]
     assert not checkpoint.exists()
-    _assert_same_data(local / run, on_slurm / run)
+    _assert_same_data(local.result(timeout=TIMEOUT_S) / run, on_slurm / run)
 
 
 def test_bad_config_fails_naming_the_cause(on_slurm: Path, study: Study) -> None:
