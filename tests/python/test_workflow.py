@@ -244,7 +244,9 @@ def test_tiny_study_figures_and_tables(tiny_study: Path) -> None:
     st = t1[t1.thermostat == "ST"]
     assert st.best_form.isin(["exp", "power", "log"]).all()
     assert np.isfinite(st[[f"beta_{f}" for f in ("exp", "power", "log")]]).all().all()
-    assert (t1[t1.tau == 1e-4].paper_beta.notna()).all()  # the paper's rows beside ours
+    # The paper's rows beside ours where the paper has one (T0 = 0.8), none at T0 = 0.75.
+    fast = t1[t1.tau == 1e-4].set_index("T0")
+    assert fast.loc[0.8, "paper_beta"] == 2.23 and np.isnan(fast.loc[0.75, "paper_beta"])
     t2 = pd.read_csv(results / "tables" / "table2.csv")
     assert {"t1", "t2", "delta_t", "paper_t1", "intermediate_stage"} <= set(t2.columns)
     assert (t2[t2.intermediate_stage].delta_t > 0).all()

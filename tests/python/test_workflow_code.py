@@ -127,8 +127,11 @@ def test_a_code_edit_in_the_engine_reruns_the_simulations(copy: Copy) -> None:
             assert any(engine["id"] in p for p in record["params"]), record
             record["params"] = [p.replace(engine["id"], "0" * 16) for p in record["params"]]
             path.write_text(json.dumps(record))
-    plan = copy.plan()
-    assert plan == {
-        "glass": 1, "run": 8, "reduce": 1, **{f"figure_fig{i}": 1 for i in range(1, 10)},
-        "table_table1": 1, "table_table2": 1, "all": 1, "total": 22,
-    }  # fmt: skip
+    # What a study made from nothing runs, but its run configurations.
+    empty = copy.work.parent / "empty"
+    empty.mkdir()
+    from_scratch = job_counts(empty, copy.config, snakefile=copy.snakefile, environment=copy.env)
+    expected = {k: v for k, v in from_scratch.items() if k != "run_config"}
+    expected["total"] -= from_scratch["run_config"]
+    assert expected["run"] == 8 and expected["glass"] == 1
+    assert copy.plan() == expected
