@@ -330,7 +330,7 @@ def test_scancelled_study_restarts_to_the_local_results(
 def test_sacct_shows_each_job_with_its_resources(on_slurm: Path, study: Study) -> None:
     rows = [r for r in _sacct() if "." not in r["JobID"]]
     rules = [r["Comment"].split("_wildcards_")[0] for r in rows]
-    assert rules.count("rule_glass") == 1
+    assert rules.count("rule_glass") >= 1
     assert rules.count("rule_run") >= len(study.runs(on_slurm)) + 1  # one was cancelled
     for r in rows:
         assert (r["Account"], r["Partition"], r["ReqMem"]) == ("spinodal", "debug", "1000M"), r
@@ -354,38 +354,45 @@ def test_mpi_run_inside_the_job(local: Future[Path], on_slurm: Path, study: Stud
     _assert_same_data(local.result(timeout=TIMEOUT_S) / run, on_slurm / run)
 
 
-def test_time_limit_then_resume(local: Future[Path], on_slurm: Path, study: Study) -> None:
+def test_time_limit_then_resume(
+    local: Future[Path], cluster: None, tmp_path: Path, study: Study
+) -> None:
     """A run longer than its time limit is killed (TIMEOUT) after writing its checkpoint;
     each rerun resumes from the last checkpoint, further on, until the run is done, and the
     run file is the uninterrupted run's."""
-    run, log = study.run(study.long_T0), on_slurm / study.log(study.long_T0)
-    checkpoint = on_slurm / (run + ".checkpoint.npz")
+    work = tmp_path  # its own glass job too: this test needs no other
+    run, log = study.run(study.long_T0), work / study.log(study.long_T0)
+    checkpoint = work / (run + ".checkpoint.npz")
     resumed_at: list[float] = []
+    finished_late = False  # the previous job was killed after its run had ended
     for attempt in range(ATTEMPTS):
         proc = _snakemake(
-            on_slurm, study.serial, run, "--set-resources", f"run:runtime={LIMIT_MINUTES}"
+            work, study.serial, run, "--set-resources", f"run:runtime={LIMIT_MINUTES}"
         )
         text = log.read_text()
         found = re.findall(r"\[run\] resuming .* at t = (\S+)", text)
-        if attempt == 0:
+        if attempt == 0 or finished_late:
             assert not found, text
         else:
             assert found, f"attempt {attempt + 1} did not resume from the checkpoint:\n{text}"
             resumed_at.append(float(found[0]))
         if proc.returncode == 0:
             break
+        # A run that ends seconds before the limit can still see its job killed while
+        # Snakemake inside it finishes: TIMEOUT, its file removed, no checkpoint left.
+        finished_late = "[run] done:" in text
         state = _jobs_of(_sacct(), study.long_T0)[-1]["State"]
         assert state == "TIMEOUT", proc.stdout + proc.stderr
         assert "TIMEOUT" in proc.stdout + proc.stderr
-        assert checkpoint.is_file()
+        assert checkpoint.is_file() or finished_late
     else:
         pytest.fail(f"not done after {ATTEMPTS} attempts of {LIMIT_MINUTES} min")
     assert resumed_at, "the run was never killed at its time limit"
     assert resumed_at == sorted(resumed_at) and len(set(resumed_at)) == len(resumed_at)
     states = [j["State"] for j in _jobs_of(_sacct(), study.long_T0)]
-    assert states == ["TIMEOUT"] * len(resumed_at) + ["COMPLETED"]
+    assert states[-1] == "COMPLETED" and set(states[:-1]) == {"TIMEOUT"}, states
     assert not checkpoint.exists()
-    _assert_same_data(local.result(timeout=TIMEOUT_S) / run, on_slurm / run)
+    _assert_same_data(local.result(timeout=TIMEOUT_S) / run, work / run)
 
 
 def test_bad_config_fails_naming_the_cause(on_slurm: Path, study: Study) -> None:
