@@ -16,9 +16,11 @@ from __future__ import annotations
 import os
 
 # Environment variables of the common launchers: Open MPI's mpirun, PMI (MPICH, Intel MPI,
-# srun --mpi=pmi2) and PMIx (srun --mpi=pmix).
+# srun --mpi=pmi2) and PMIx (srun --mpi=pmix). Slurm's PMIx plugin sets PMIX_RANK but no
+# PMIX_SIZE: under it the size is the job step's task count.
 _SIZE_VARS = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE")
 _RANK_VARS = ("OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK")
+_SLURM_PMIX_SIZE = "SLURM_STEP_NUM_TASKS"
 
 
 def _first_int(names: tuple[str, ...], default: int) -> int:
@@ -31,7 +33,10 @@ def _first_int(names: tuple[str, ...], default: int) -> int:
 
 def world_size() -> int:
     """Ranks of the job this process belongs to (1 outside mpirun)."""
-    return _first_int(_SIZE_VARS, 1)
+    size = _first_int(_SIZE_VARS, 0)
+    if not size and "PMIX_RANK" in os.environ:
+        size = _first_int((_SLURM_PMIX_SIZE,), 0)
+    return size or 1
 
 
 def world_rank() -> int:
