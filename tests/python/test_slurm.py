@@ -238,6 +238,8 @@ def _cluster_lock() -> Iterator[None]:
 
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[None]:
+    if os.geteuid() != 0:
+        pytest.skip("no SLURM cluster on this machine: scripts/slurm_cluster.sh needs root")
     env = {**os.environ, "SPINODAL_SLURM_DIR": STATE}
     with _cluster_lock():
         start = subprocess.run(
@@ -274,7 +276,9 @@ def _run_locally(work: Path, study: Study) -> Path:
 
 
 @pytest.fixture(scope="module")
-def local(tmp_path_factory: pytest.TempPathFactory, study: Study) -> Iterator[Future[Path]]:
+def local(
+    tmp_path_factory: pytest.TempPathFactory, study: Study, cluster: None
+) -> Iterator[Future[Path]]:
     """The same study, its long run and its MPI run, run locally (the reference), beside
     the cluster's jobs: much of a SLURM job's time is waiting (for the scheduler, for the
     executor's next status query), not computing."""
