@@ -62,8 +62,8 @@ install_packages() {
   local missing
   missing="$(missing_programs)"
   [[ -z "$missing" ]] && return 0
-  command -v apt-get >/dev/null 2>&1 || refuse "no apt-get to install ${PACKAGES[*]} (missing: $(echo $missing))"
-  say "installing ${PACKAGES[*]} (missing: $(echo $missing))"
+  command -v apt-get >/dev/null 2>&1 || refuse "no apt-get to install ${PACKAGES[*]} (missing: ${missing//$'\n'/ })"
+  say "installing ${PACKAGES[*]} (missing: ${missing//$'\n'/ })"
   # Package scripts must not start the services themselves: this script starts its own.
   local policy=/usr/sbin/policy-rc.d made_policy=""
   if [[ ! -e "$policy" ]]; then
@@ -80,7 +80,7 @@ install_packages() {
   [[ -n "$ok" ]] || refuse "apt-get could not install ${PACKAGES[*]} (see $log): $(tail -n 3 "$log" | tr '\n' ' ')"
   rm -f "$log"
   missing="$(missing_programs)"
-  [[ -z "$missing" ]] || refuse "still missing after the install: $(echo $missing)"
+  [[ -z "$missing" ]] || refuse "still missing after the install: ${missing//$'\n'/ }"
 }
 
 # Each daemon writes its pid file where its user may write.
@@ -176,6 +176,13 @@ check_system_conf() {
   rm -f "$SYSTEM_CONF"
 }
 
+stop_after_failed_start() {
+  local rc=$?
+  ((rc == 0)) && return 0
+  say "start failed: stopping what was started"
+  stop
+}
+
 start() {
   [[ "$(id -u)" == 0 ]] || refuse "must be root (the daemons run as root and install packages)"
   if alive slurmctld || alive slurmd; then
@@ -189,7 +196,7 @@ start() {
   # Leftovers of a start that failed half-way, or of a cluster not stopped by `stop`.
   [[ -d "$STATE" ]] && stop
   # A start that fails half-way stops what it started.
-  trap 'status=$?; [[ $status == 0 ]] || { say "start failed: stopping what was started"; stop; }' EXIT
+  trap stop_after_failed_start EXIT
   install -d -m 0755 "$STATE" "$STATE/etc" "$STATE/run" "$STATE/log" "$STATE/ctld" "$STATE/spool"
   chmod 1777 "$STATE/log" # munged and mariadbd (their own users) write here too
   HOST="$(hostname -s)"
@@ -259,8 +266,9 @@ stop() {
   PATH="$PATH:/usr/sbin:/sbin"
   # The jobs first, while slurmctld and slurmd are there to end their processes.
   if alive slurmctld && alive slurmd; then
-    scancel --full --state=RUNNING,PENDING,SUSPENDED "--cluster=spinodal" 2>/dev/null ||
-      scancel --full $(squeue -h -o %i) 2>/dev/null || true
+    local jobs
+    mapfile -t jobs < <(squeue -h -o %i 2>/dev/null)
+    ((${#jobs[@]} == 0)) || scancel --full "${jobs[@]}" 2>/dev/null || true
     local i
     for ((i = 0; i < 120; i++)); do
       [[ -z "$(squeue -h -o %i 2>/dev/null)" ]] && break
