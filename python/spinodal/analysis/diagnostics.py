@@ -283,6 +283,12 @@ def density_slice(
     [z0 - thickness/2, z0 + thickness/2]. ``rho`` (the particles' own densities) is not
     needed by the interpolant and is accepted for interface symmetry only.
     ``max_pairs`` bounds the memory of one neighbour search (about 24 bytes per pair).
+
+    Why not an SPH renderer: sarracen 1.4.1's cross-section (``interpolate_3d_cross``
+    with ``normalize=False`` and a Wendland C4 kernel class) gives these values to
+    round-off (relative 1e-15) more than h_max from the box faces, but it has no periodic
+    images, so within h_max of a face it is up to 92 % low; it ships no Wendland C4 and
+    adds numba, seaborn and scikit-learn.
     """
     del rho  # the interpolant uses masses and smoothing lengths only
     box = np.asarray(box, dtype=np.float64)
