@@ -197,10 +197,12 @@ def test_cell_h_failure_and_soft_timeout(glass: Path) -> None:
 
 
 def test_run_cells_kills_a_silent_worker(glass: Path, tmp_path: Path) -> None:
-    # The soft budget exceeds the hard limit, so the parent must kill the worker.
+    # The soft budget exceeds the hard limit, so the parent must kill the worker. The
+    # limit is far above what the short cell takes even on a loaded machine (under a
+    # second alone), far below what the long one does (minutes).
     cells = [_cell(t_max=50.0), _cell(t_max=0.05)]
     glasses = {(512, 64, 1): str(glass)}
-    recs = S.run_cells(cells, glasses, jobs=2, soft_wall_s=100.0, hard_wall_s=3.0)
+    recs = S.run_cells(cells, glasses, jobs=2, soft_wall_s=100.0, hard_wall_s=20.0)
     assert recs[0]["status"] == "timeout" and "killed" in recs[0]["message"]
     assert recs[1]["status"] == "stable"
     rows = []
