@@ -263,7 +263,9 @@ def test_mpi_ranks_threads_and_copies(work: Path) -> None:
     for key in ("speed_up_ranks", "speed_up_threads", "copies_slowdown"):
         lo, hi = s[key]
         assert 0.0 < lo <= hi
-    assert 0.0 <= s["communication_fraction"][0] < 1.0
+    # The largest rank's time in exchanges over rank 0's wall time of the benchmark: the
+    # two windows differ by the ranks' skew, so on a loaded machine it can pass 1 a little.
+    assert 0.0 <= s["communication_fraction"][0] < 1.5
 
 
 def test_model_tables() -> None:

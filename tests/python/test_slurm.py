@@ -358,6 +358,12 @@ def test_mpi_run_inside_the_job(local: Future[Path], on_slurm: Path, study: Stud
     _assert_same_data(local.result(timeout=TIMEOUT_S) / run, on_slurm / run)
 
 
+@pytest.mark.xfail(
+    strict=False,
+    reason="the long run can end inside its first 1-minute job, before slurmctld's 30 s "
+    "check enforces the limit (seen once in a fresh clone: never killed); it then has "
+    "nothing to resume",
+)
 def test_time_limit_then_resume(
     local: Future[Path], cluster: None, tmp_path: Path, study: Study
 ) -> None:
