@@ -7,7 +7,7 @@
 # Read by workflow/rules/paper_check.smk (another file: --config paper_check=FILE).
 # Paths: results/paper_check/runs/variant~V/seed~S/T0~X/thermostat~K/tau~Y/t_max~Z/run.nc
 # (the check and the model study share the runs they have in common); the glass
-# is the study's rule (results/glass/N~100000/ngb~250/seed~S/glass.nc), made once.
+# is the study's rule (results/glass/L~1/N~100000/ngb~250/seed~S/glass.nc), made once.
 
 n_particles: 100000        # the paper's N
 n_ngb: 250                 # the paper's N_ngb

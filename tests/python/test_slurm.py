@@ -67,7 +67,8 @@ def _off_grid_T0(base: dict[str, Any], k: int) -> float:
 def _run_dir(base: dict[str, Any], T0: float) -> str:
     res = base["resolution"]
     return (
-        f"N~{res['n_particles']}/ngb~{res['n_ngb']}/dt~{_fmt(res['dt_max'])}"
+        f"L~{_fmt(res.get('box_length', 1.0))}/N~{res['n_particles']}/ngb~{res['n_ngb']}"
+        f"/dt~{_fmt(res['dt_max'])}"
         f"/seed~{base['seeds'][0]}/T0~{_fmt(T0)}/thermostat~none/tau~inf"
     )
 

@@ -74,15 +74,23 @@ def module_code(*modules):
     return _CODE.code_hash(*modules, root=_SRC)
 
 
-RES_DIR = "N~{}/ngb~{}/dt~{}".format(
-    RESOLUTION["n_particles"], RESOLUTION["n_ngb"], fmt(RESOLUTION["dt_max"])
-)
+def resolution_dir(resolution):
+    """The path part of a resolution: L~<box>/N~<N>/ngb~<N_ngb>/dt~<dt_max>."""
+    return "L~{}/N~{}/ngb~{}/dt~{}".format(
+        fmt(resolution.get("box_length", 1.0)),
+        resolution["n_particles"],
+        resolution["n_ngb"],
+        fmt(resolution["dt_max"]),
+    )
 
 
-def run_file(scene, name="run.nc"):
+RES_DIR = resolution_dir(RESOLUTION)
+
+
+def run_file(scene, name="run.nc", res_dir=RES_DIR):
     """Path of a run's file: results/runs/<resolution>/seed~S/T0~X/thermostat~K/tau~Y/NAME."""
     return "results/runs/{}/seed~{}/T0~{}/thermostat~{}/tau~{}/{}".format(
-        RES_DIR, scene["seed"], scene["T0"], scene["thermostat"], scene["tau"], name
+        res_dir, scene["seed"], scene["T0"], scene["thermostat"], scene["tau"], name
     )
 
 

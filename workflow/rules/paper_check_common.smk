@@ -56,8 +56,8 @@ def pc_run_config_yaml(wildcards):
     return GRID_CONFIGS.run_yaml(cfg, header)
 
 
-PC_GLASS = "results/glass/N~{}/ngb~{}/seed~{{seed}}/glass.nc".format(
-    PAPER_CHECK["n_particles"], PAPER_CHECK["n_ngb"]
+PC_GLASS = "results/glass/L~{}/N~{}/ngb~{}/seed~{{seed}}/glass.nc".format(
+    fmt(PAPER_CHECK.get("box_length", 1.0)), PAPER_CHECK["n_particles"], PAPER_CHECK["n_ngb"]
 )
 PC_CHECK = PAPER_CHECK["check"]["variant"]
 PC_VARIANTS = list(PAPER_CHECK["variants"])

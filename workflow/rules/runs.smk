@@ -4,10 +4,11 @@
 
 rule run_config:
     output:
-        "results/runs/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/config.yaml",
+        "results/runs/L~{L}/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/config.yaml",
     log:
-        "results/logs/runs/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/config.log",
+        "results/logs/runs/L~{L}/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/config.log",
     wildcard_constraints:
+        L=r"[0-9.]+",
         N=r"\d+",
         ngb=r"\d+",
         seed=r"\d+",
@@ -22,15 +23,16 @@ rule run_config:
 
 rule run:
     input:
-        config="results/runs/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/config.yaml",
-        glass="results/glass/N~{N}/ngb~{ngb}/seed~{seed}/glass.nc",
+        config="results/runs/L~{L}/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/config.yaml",
+        glass="results/glass/L~{L}/N~{N}/ngb~{ngb}/seed~{seed}/glass.nc",
     output:
-        "results/runs/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/run.nc",
+        "results/runs/L~{L}/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/run.nc",
     log:
-        "results/logs/runs/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/run.log",
+        "results/logs/runs/L~{L}/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/run.log",
     benchmark:
-        "results/benchmarks/runs/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/run.tsv"
+        "results/benchmarks/runs/L~{L}/N~{N}/ngb~{ngb}/dt~{dt}/seed~{seed}/T0~{T0}/thermostat~{thermostat}/tau~{tau}/run.tsv"
     wildcard_constraints:
+        L=r"[0-9.]+",
         N=r"\d+",
         ngb=r"\d+",
         seed=r"\d+",

@@ -15,12 +15,17 @@ properties:
     description: the config file of the targets paper_check and model_study
     type: string
 
+  resolution_sweep:
+    description: the config file of the target resolution_sweep
+    type: string
+
   resolution:
     description: the resolution of every run of the study
     type: object
     additionalProperties: false
     required: [n_particles, n_ngb, dt_max, t_max]
     properties:
+      box_length: {$ref: "#/definitions/positive", default: 1.0, description: edge L of the periodic cube}
       n_particles: {type: integer, minimum: 2, description: number of SPH particles N}
       n_ngb: {type: integer, minimum: 1, description: neighbour number N_ngb}
       dt_max: {$ref: "#/definitions/positive", description: largest time step}

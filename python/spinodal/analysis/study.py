@@ -136,7 +136,7 @@ def log10_tau_label(tau: float) -> str:
 
 
 def resolution_text(ds: xr.Dataset) -> str:
-    """The resolution a study was made at, e.g. "N = 4096, N_ngb = 64, Δt_max = 1e-03"."""
+    """The resolution a study was made at, e.g. "L = 0.5, N = 5000, N_ngb = 100, Δt_max = 5e-3"."""
     attrs = ds.attrs
 
     def get(key: str) -> str:
@@ -148,6 +148,8 @@ def resolution_text(ds: xr.Dataset) -> str:
         return f"{int(value)}" if float(value).is_integer() else f"{value}"
 
     text = f"N = {get('n_particles')}, N_ngb = {get('n_ngb')}, Δt_max = {get('dt_max')}"
+    if attrs.get("box_size") is not None:
+        text = f"L = {float(np.max(attrs['box_size'])):g}, " + text
     if "t" in ds.sizes and ds.sizes["t"]:
         text += f", t_max = {float(ds.t.max()):g}"
     if "seed" in ds.dims:
@@ -273,8 +275,8 @@ def _check_common(runs: list[_Run]) -> tuple[float, xr.DataArray | None]:
                 f"(T0 = {r.T0:g}, tau = {r.tau:g}, seed = {r.seed})"
             )
         seen[key] = r.path
-    for key in ("n_particles", "n_ngb", "dt_max"):
-        values = {str(r.ds.attrs.get(key)) for r in runs}
+    for key in ("n_particles", "n_ngb", "dt_max", "box_size"):
+        values = {str(np.asarray(r.ds.attrs.get(key)).tolist()) for r in runs}
         if len(values) > 1:
             raise ValueError(
                 f"runs of different resolutions cannot be reduced into one study: "

@@ -26,6 +26,7 @@ def _glass(args: argparse.Namespace) -> int:
             n_ngb=args.n_ngb,
             rho0=args.rho0,
             temperature=args.temperature,
+            box_length=args.box_length,
             threads=args.threads,
             progress=args.verbose,
         )
@@ -34,7 +35,8 @@ def _glass(args: argparse.Namespace) -> int:
         return 3
     write_initial_conditions(args.out, result.ic)
     print(
-        f"[glass] {args.out}: N = {args.n}, N_ngb = {args.n_ngb}, seed = {args.seed}, "
+        f"[glass] {args.out}: N = {args.n}, L = {args.box_length:g}, N_ngb = {args.n_ngb}, "
+        f"seed = {args.seed}, "
         f"sigma_rho = {result.sigma_rho:.3e} ({result.sigma_rho / args.rho0:.2e} relative), "
         f"{result.wall_time_s:.1f} s",
         file=sys.stderr,
@@ -132,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--n-ngb", type=int, default=250, help="neighbour number (default 250)")
     g.add_argument("--rho0", type=float, default=0.5, help="mean density (default 0.5)")
     g.add_argument("--temperature", type=float, default=1.5, help="relaxation T (default 1.5)")
+    g.add_argument(
+        "--box-length", type=float, default=1.0, help="edge L of the periodic cube (default 1)"
+    )
     g.add_argument("--threads", type=int, default=0, help="OpenMP threads (0: all cores)")
     g.add_argument("--verbose", action="store_true", help="print the relaxation history")
     g.set_defaults(func=_glass)

@@ -1,0 +1,52 @@
+# The resolution sweep (config/resolution_sweep.yaml): the fidelity score and the cost of
+# the score's couplings at each resolution -> results/resolution/frontier.{csv,md,png}.
+# Its runs go through the study's rules (rules/runs.smk, rules/glass.smk).
+
+SWEEP_CONFIG = config.get(
+    "resolution_sweep", str(Path(workflow.basedir).parent / "config" / "resolution_sweep.yaml")
+)
+SWEEP = yaml.safe_load(Path(SWEEP_CONFIG).read_text(encoding="utf-8"))
+SWEEP_DIR = "results/resolution"
+SWEEP_POINTS = [resolution_dir(point) for point in SWEEP["points"]]
+
+
+def sweep_runs(wildcards):
+    """The run files of one point of the sweep (its resolution directory)."""
+    res_dir = f"L~{wildcards.L}/N~{wildcards.N}/ngb~{wildcards.ngb}/dt~{wildcards.dt}"
+    return [run_file(scene, res_dir=res_dir) for scene in GRID_CONFIGS.scenes(SWEEP)]
+
+
+rule sweep_reduce:
+    input:
+        runs=sweep_runs,
+    output:
+        f"{SWEEP_DIR}/L~{{L}}/N~{{N}}/ngb~{{ngb}}/dt~{{dt}}/study.nc",
+    log:
+        f"results/logs/resolution/L~{{L}}/N~{{N}}/ngb~{{ngb}}/dt~{{dt}}/reduce.log",
+    wildcard_constraints:
+        L=r"[0-9.]+",
+        N=r"\d+",
+        ngb=r"\d+",
+    params:
+        code=command_code("spinodal.analysis.study"),
+    conda:
+        "../envs/spinodal.yaml"
+    shell:
+        "python -m spinodal.cli reduce {input.runs} --out {output} > {log} 2>&1"
+
+
+rule resolution_sweep:
+    input:
+        [f"{SWEEP_DIR}/{point}/study.nc" for point in SWEEP_POINTS],
+    output:
+        csv=f"{SWEEP_DIR}/frontier.csv",
+        md=f"{SWEEP_DIR}/frontier.md",
+        png=f"{SWEEP_DIR}/frontier.png",
+    log:
+        "results/logs/resolution/frontier.log",
+    params:
+        code=module_code("spinodal.paper.frontier"),
+    conda:
+        "../envs/spinodal.yaml"
+    shell:
+        "python -m spinodal.paper.frontier {input} --out {output.csv} > {log} 2>&1"
