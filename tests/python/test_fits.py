@@ -18,6 +18,7 @@ from spinodal.analysis.fits import (
     fit_growth,
     growth_model,
     reflection_points,
+    sample_scatter,
 )
 from spinodal.paper.reference import PAPER_TABLE_I, PAPER_TABLE_II
 
@@ -157,6 +158,33 @@ def test_reflection_points_planted_pair(seed):
     assert t2 == pytest.approx(2.65, abs=0.11)
     assert reflection_points(T, RHO_PLANTED) == pytest.approx((0.65, 2.65), abs=1e-9)
     assert reflection_points(T, RHO_PLANTED, smooth=1) == pytest.approx((0.65, 2.65))
+
+
+def test_sample_scatter_measures_the_noise_not_the_trend():
+    rng = np.random.default_rng(3)
+    trend = 1.0 + 0.2 * np.sin(T / 3.0)
+    for sigma in (1e-4, 1e-3):
+        measured = sample_scatter(trend + sigma * rng.standard_normal(T.size))
+        assert measured == pytest.approx(sigma, rel=0.1)
+    assert sample_scatter(trend) < 1e-3 * 0.05  # a smooth trend alone: far below either
+
+
+def test_a_wiggle_within_the_noise_does_not_end_the_intermediate_stage():
+    # A slowly falling stage (1.30 at t1 = 0.65 to 1.285 at t2 = 2.65) in a small system:
+    # noise of 2e-3 per sample and a bump of 5e-3 at t = 1.6 (domains merging). The 2e-3
+    # relative tolerance alone (2.6e-3) mostly takes a dip before the bump for t2; three
+    # times the series' own scatter (6e-3) never does.
+    planted = PchipInterpolator([0.1, 0.65, 2.65, 6.0, 50.0], [0.67, 1.30, 1.285, 1.38, 1.42])
+    rho = np.where(T >= 0.1 - 1e-9, planted(np.maximum(T, 0.1)), np.nan)
+    rho = rho + 5e-3 * np.exp(-(((T - 1.6) / 0.15) ** 2))
+    fooled = 0
+    for seed in range(6):
+        noisy = rho + 2e-3 * np.random.default_rng(seed).standard_normal(T.size)
+        t1, t2 = reflection_points(T, noisy)
+        assert t1 == pytest.approx(0.65, abs=0.35)
+        assert t2 == pytest.approx(2.65, abs=0.25)
+        fooled += reflection_points(T, noisy, noise_sigmas=0.0)[1] < 1.6
+    assert fooled >= 3
 
 
 def test_reflection_points_none_without_intermediate_stage():

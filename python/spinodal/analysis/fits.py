@@ -23,6 +23,7 @@ The paper's own values are :mod:`spinodal.paper.reference`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -40,6 +41,11 @@ _ALIASES = {"scale": "power", "exponential": "exp", "logarithmic": "log"}
 # only if it then rises again by as much).  The median liquid density of an SPH run
 # with 1e5 particles scatters by ~1e-4 relative, well below this.
 REFLECTION_REL_TOL = 2e-3
+# ... and, in a small system, only if the swing also exceeds this many times the
+# series' own sample-to-sample scatter (sample_scatter): with a few thousand liquid
+# particles rho_l wiggles by several 1e-3 as domains merge, and the first such wiggle
+# would otherwise be taken for the end of the intermediate stage.
+REFLECTION_NOISE_SIGMAS = 3.0
 
 __all__ = [
     "FORMS",
@@ -292,11 +298,23 @@ def _smooth(y: np.ndarray, window: int) -> np.ndarray:
     return uniform_filter1d(y, size=window, mode="nearest")
 
 
+def sample_scatter(y: np.ndarray) -> float:
+    """The scatter of a series about its local trend, from its second differences
+    y[i+1] - 2 y[i] + y[i-1] (a locally linear trend cancels; independent noise of
+    standard deviation σ gives them variance 6 σ²): 1.4826 × their median absolute
+    value, over √6, robust to a few jumps."""
+    d2 = np.diff(np.asarray(y, dtype=float), n=2)
+    if d2.size < 2:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(d2)) / math.sqrt(6.0))
+
+
 def reflection_points(
     t: npt.ArrayLike,
     rho_l: npt.ArrayLike,
     smooth: int = 3,
     rel_tol: float = REFLECTION_REL_TOL,
+    noise_sigmas: float = REFLECTION_NOISE_SIGMAS,
 ) -> tuple[float, float] | None:
     """Reflection points (t1, t2) of the median liquid density rho_l(t) (Table II).
 
@@ -307,9 +325,10 @@ def reflection_points(
     Robustness to noise: samples where rho_l is not finite (no liquid yet) are
     dropped; the rest is smoothed by a centred running mean over ``smooth``
     samples (odd; 1 = no smoothing); and a turning point counts only if the
-    (smoothed) density swings by more than ``rel_tol`` times its largest value on
-    both sides of it: rho_l must rise by that much to the maximum, then drop by that
-    much below it, and rise again by that much above the minimum.  Each turning
+    (smoothed) density swings by more than ``rel_tol`` times its largest value, and by
+    more than ``noise_sigmas`` times its sample scatter (:func:`sample_scatter`; 0 turns
+    this off), on both sides of it: rho_l must rise by that much to the maximum, then
+    drop by that much below it, and rise again by that much above the minimum.  Each turning
     point is then placed at the extremum of the raw samples within half a smoothing
     window, so the times returned are sample times.
     """
@@ -322,7 +341,7 @@ def reflection_points(
     if t.size < 3:
         return None
     ys = _smooth(y, smooth)
-    delta = rel_tol * float(np.max(np.abs(ys)))
+    delta = max(rel_tol * float(np.max(np.abs(ys))), noise_sigmas * sample_scatter(y))
     piv = _pivots(ys, delta)
     half = smooth // 2
     for k, (idx, kind) in enumerate(piv):
