@@ -103,12 +103,14 @@ def _planned_outputs(text: str) -> dict[str, list[str]]:
 
 def test_only_publishing_writes_into_docs(tmp_path: Path) -> None:
     """Every rule writes under results/; the generated pages (study, accuracy, paper
-    check, model study) go to docs/ only by the publishing targets (rules/docs.smk)."""
-    targets = ("all", "accuracy", "paper_check", "model_study", "study_page")
+    check, model study, resolution sweep) go to docs/ only by the publishing targets
+    (rules/docs.smk)."""
+    targets = ("all", "accuracy", "paper_check", "model_study", "study_page", "resolution_page")
     proc = snakemake(tmp_path, CONFIGS / "test.yaml", "--dry-run", *targets)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     outputs = _planned_outputs(proc.stdout)
-    assert {"run", "figure_fig1", "accuracy", "paper_check", "model_study"} <= set(outputs)
+    expected = {"run", "figure_fig1", "accuracy", "paper_check", "model_study", "resolution_sweep"}
+    assert expected <= set(outputs)
     stray = [f for files in outputs.values() for f in files if not f.startswith("results/")]
     assert stray == []
     proc = snakemake(tmp_path, CONFIGS / "test.yaml", "--dry-run", "publish_docs")
@@ -119,6 +121,7 @@ def test_only_publishing_writes_into_docs(tmp_path: Path) -> None:
     docs = set(into_docs["publish_page"])
     assert {"docs/study/fig1.png", "docs/study/table2.md", "docs/accuracy/index.md"} <= docs
     assert {"docs/paper_check/paper_check.md", "docs/paper_check/model_study.md"} <= docs
+    assert "docs/resolution/frontier.png" in docs
     assert all(f.startswith("results/") for r, fs in published.items() if r != "publish_page"
                for f in fs)  # fmt: skip
 

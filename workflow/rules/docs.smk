@@ -1,14 +1,15 @@
 # The pages of docs/ that the workflow generates, and the targets that publish them.
 #
 # Every page is generated whole into results/docs/<page>/ by the rule that makes it (the
-# study page below, `accuracy`, `paper_check`, `model_study`); no rule but `publish_page`
+# study page below, `accuracy`, `paper_check`, `model_study`, `resolution_sweep`); no rule but `publish_page`
 # writes into the tracked docs/. Publishing copies a page's files to docs/<page>/:
 #
 #   snakemake --cores 2 publish_study          # docs/study/: the figures and tables
 #   snakemake --cores 2 publish_accuracy       # docs/accuracy/ (runs `accuracy` if needed)
 #   snakemake --cores 2 publish_paper_check    # docs/paper_check/ (hours at paper scale)
 #   snakemake --cores 2 publish_model_study    # docs/paper_check/model_study.md
-#   snakemake --cores 2 publish_docs           # all four
+#   snakemake --cores 2 publish_resolution     # docs/resolution/: the resolution sweep
+#   snakemake --cores 2 publish_docs           # all five
 
 STUDY_PAGE = f"{PAGES}/study"
 
@@ -36,6 +37,7 @@ DOC_PAGES = {
     "accuracy": published(rules.accuracy.output),
     "paper_check": published(rules.paper_check.output),
     "model_study": published(rules.model_study.output),
+    "resolution": published(rules.resolution_page.output),
 }
 
 
@@ -47,7 +49,7 @@ rule publish_page:
     log:
         "results/logs/docs/publish/{page}/{name}.log",
     wildcard_constraints:
-        page="study|accuracy|paper_check",
+        page="study|accuracy|paper_check|resolution",
         name=r"[^/]+",
     localrule: True
     conda:

@@ -50,3 +50,19 @@ rule resolution_sweep:
         "../envs/spinodal.yaml"
     shell:
         "python -m spinodal.paper.frontier {input} --out {output.csv} > {log} 2>&1"
+
+
+rule resolution_page:
+    input:
+        rules.resolution_sweep.output,
+    output:
+        [f"{PAGES}/resolution/frontier.{ext}" for ext in ("csv", "md", "png")],
+    log:
+        "results/logs/docs/resolution.log",
+    params:
+        page=lambda wildcards, output: str(Path(output[0]).parent),
+    localrule: True
+    conda:
+        "../envs/spinodal.yaml"
+    shell:
+        "cp {input} {params.page}/ > {log} 2>&1"
