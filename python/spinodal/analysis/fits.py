@@ -23,7 +23,6 @@ The paper's own values are :mod:`spinodal.paper.reference`.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -46,6 +45,7 @@ REFLECTION_REL_TOL = 2e-3
 # particles rho_l wiggles by several 1e-3 as domains merge, and the first such wiggle
 # would otherwise be taken for the end of the intermediate stage.
 REFLECTION_NOISE_SIGMAS = 3.0
+REFLECTION_NOISE_WINDOW = 7  # samples: 0.35 in time at the paper's output interval
 
 __all__ = [
     "FORMS",
@@ -298,15 +298,15 @@ def _smooth(y: np.ndarray, window: int) -> np.ndarray:
     return uniform_filter1d(y, size=window, mode="nearest")
 
 
-def sample_scatter(y: np.ndarray) -> float:
-    """The scatter of a series about its local trend, from its second differences
-    y[i+1] - 2 y[i] + y[i-1] (a locally linear trend cancels; independent noise of
-    standard deviation σ gives them variance 6 σ²): 1.4826 × their median absolute
-    value, over √6, robust to a few jumps."""
-    d2 = np.diff(np.asarray(y, dtype=float), n=2)
-    if d2.size < 2:
+def sample_scatter(y: np.ndarray, window: int = REFLECTION_NOISE_WINDOW) -> float:
+    """The scatter of a series about its running mean over ``window`` samples: 1.4826 ×
+    the median absolute residual (the standard deviation of independent noise, times
+    √(1 - 1/window); robust to a few jumps). It takes in every wiggle faster than the
+    window, whether noise or the merging of domains, and no trend slower than it."""
+    y = np.asarray(y, dtype=float)
+    if y.size < window:
         return 0.0
-    return float(1.4826 * np.median(np.abs(d2)) / math.sqrt(6.0))
+    return float(1.4826 * np.median(np.abs(y - uniform_filter1d(y, size=window, mode="nearest"))))
 
 
 def reflection_points(
