@@ -10,7 +10,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
 source "$ROOT/.venv/bin/activate"
-TARGET="${1:-results/runs/L~1/N~100000/ngb~250/dt~0.0005/seed~1/T0~0.8/thermostat~none/tau~inf/run.nc}"
+TARGET="${1:-results/runs/L~1/N~100000/ngb~250/dt~0.0005/sigma~glass/seed~1/T0~0.8/thermostat~none/tau~inf/run.nc}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 mkdir -p "$work/bin" "$work/results/glass/L~1/N~100000/ngb~250/seed~1"

@@ -74,6 +74,15 @@ def test_study_run_config_builds_the_scene() -> None:
         study, T0="5", thermostat="none", tau="inf", seed="1", n_ngb="40", dt_max="0.005"
     )
     assert other["output"]["snapshots"] == [] and "tau" not in other["thermostat"]
+    # The initial scatter: the glass's own (no noise section) or the path's sigma_rho.
+    assert "noise" not in cfg
+    noisy = grid.study_run_config(
+        study, T0=T0, thermostat="scaling", tau="0", seed="1", n_ngb="40", dt_max="0.005",
+        sigma_rho="0.00035",
+    )  # fmt: skip
+    assert noisy["noise"] == {"sigma_rho": 3.5e-4}
+    assert grid.sigma_path(None) == grid.sigma_path("glass") == "glass"
+    assert grid.sigma_path(3.5e-4) == "0.00035"
 
 
 def test_study_overrides_select_by_point_and_trim_snapshots() -> None:

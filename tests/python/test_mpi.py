@@ -266,7 +266,8 @@ def test_tiny_workflow_runs_a_simulation_across_ranks(tmp_path: Path) -> None:
     config["resolution"]["t_max"] = 0.2
     path = tmp_path / "study.yaml"
     path.write_text(yaml.safe_dump(config))
-    run = "results/runs/L~1/N~500/ngb~40/dt~0.005/seed~1/T0~0.75/thermostat~none/tau~inf/run.nc"
+    run = "results/runs/L~1/N~500/ngb~40/dt~0.005/sigma~glass/seed~1"
+    run += "/T0~0.75/thermostat~none/tau~inf/run.nc"
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(repo / "workflow" / "Snakefile")]
     cmd += ["--directory", str(tmp_path), "--configfile", str(path), "--cores", "2", run]
     proc = subprocess.run(

@@ -68,7 +68,7 @@ def _run_dir(base: dict[str, Any], T0: float) -> str:
     res = base["resolution"]
     return (
         f"L~{_fmt(res.get('box_length', 1.0))}/N~{res['n_particles']}/ngb~{res['n_ngb']}"
-        f"/dt~{_fmt(res['dt_max'])}"
+        f"/dt~{_fmt(res['dt_max'])}/sigma~glass"
         f"/seed~{base['seeds'][0]}/T0~{_fmt(T0)}/thermostat~none/tau~inf"
     )
 

@@ -179,7 +179,7 @@ def test_generated_run_configs(tmp_path: Path) -> None:
     ]
     path = tmp_path / "study.yaml"
     path.write_text(yaml.safe_dump(config))
-    base = "results/runs/L~1/N~500/ngb~40/dt~0.005/seed~1"
+    base = "results/runs/L~1/N~500/ngb~40/dt~0.005/sigma~glass/seed~1"
     targets = [
         f"{base}/T0~0.8/thermostat~none/tau~inf/config.yaml",
         f"{base}/T0~0.8/thermostat~scaling/tau~0/config.yaml",
@@ -291,7 +291,10 @@ def test_tiny_study_add_tau(tiny_study: Path, tmp_path: Path) -> None:
 # --------------------------------------------------------------------------------------
 # The engine's identity in the workflow
 
-ONE_RUN = "results/runs/L~1/N~500/ngb~40/dt~0.005/seed~1/T0~0.75/thermostat~scaling/tau~0/run.nc"
+ONE_RUN = (
+    "results/runs/L~1/N~500/ngb~40/dt~0.005/sigma~glass/seed~1"
+    "/T0~0.75/thermostat~scaling/tau~0/run.nc"
+)
 
 
 def test_other_engine_reruns_the_simulation(tmp_path: Path) -> None:

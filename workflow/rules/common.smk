@@ -75,12 +75,14 @@ def module_code(*modules):
 
 
 def resolution_dir(resolution):
-    """The path part of a resolution: L~<box>/N~<N>/ngb~<N_ngb>/dt~<dt_max>."""
-    return "L~{}/N~{}/ngb~{}/dt~{}".format(
+    """The path part of a resolution: L~<box>/N~<N>/ngb~<N_ngb>/dt~<dt_max>/sigma~<σ_ρ>
+    (``glass`` for the glass's own initial scatter)."""
+    return "L~{}/N~{}/ngb~{}/dt~{}/sigma~{}".format(
         fmt(resolution.get("box_length", 1.0)),
         resolution["n_particles"],
         resolution["n_ngb"],
         fmt(resolution["dt_max"]),
+        GRID_CONFIGS.sigma_path(resolution.get("sigma_rho")),
     )
 
 
@@ -126,6 +128,7 @@ def run_config(wildcards):
         seed=wildcards.seed,
         n_ngb=wildcards.ngb,
         dt_max=wildcards.dt,
+        sigma_rho=wildcards.sigma,
     )
 
 

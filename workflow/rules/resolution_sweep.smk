@@ -13,6 +13,7 @@ SWEEP_POINTS = [resolution_dir(point) for point in SWEEP["points"]]
 def sweep_runs(wildcards):
     """The run files of one point of the sweep (its resolution directory)."""
     res_dir = f"L~{wildcards.L}/N~{wildcards.N}/ngb~{wildcards.ngb}/dt~{wildcards.dt}"
+    res_dir += f"/sigma~{wildcards.sigma}"
     return [run_file(scene, res_dir=res_dir) for scene in GRID_CONFIGS.scenes(SWEEP)]
 
 
@@ -20,13 +21,14 @@ rule sweep_reduce:
     input:
         runs=sweep_runs,
     output:
-        f"{SWEEP_DIR}/L~{{L}}/N~{{N}}/ngb~{{ngb}}/dt~{{dt}}/study.nc",
+        f"{SWEEP_DIR}/L~{{L}}/N~{{N}}/ngb~{{ngb}}/dt~{{dt}}/sigma~{{sigma}}/study.nc",
     log:
-        f"results/logs/resolution/L~{{L}}/N~{{N}}/ngb~{{ngb}}/dt~{{dt}}/reduce.log",
+        f"results/logs/resolution/L~{{L}}/N~{{N}}/ngb~{{ngb}}/dt~{{dt}}/sigma~{{sigma}}/reduce.log",
     wildcard_constraints:
         L=r"[0-9.]+",
         N=r"\d+",
         ngb=r"\d+",
+        sigma=r"glass|[0-9.e+-]+",
     params:
         code=command_code("spinodal.analysis.study"),
     conda:

@@ -29,6 +29,10 @@ properties:
       n_particles: {type: integer, minimum: 2, description: number of SPH particles N}
       n_ngb: {type: integer, minimum: 1, description: neighbour number N_ngb}
       dt_max: {$ref: "#/definitions/positive", description: largest time step}
+      sigma_rho:
+        description: initial density scatter of every run (noise.sigma_rho); null keeps the glass's own
+        oneOf: [{type: "null"}, {$ref: "#/definitions/positive"}]
+        default: null
       t_max: {$ref: "#/definitions/positive", description: end time of every run}
 
   grid:

@@ -91,6 +91,9 @@ def study_point(ds: xr.Dataset) -> dict[str, Any]:
         "N": int(ds.attrs["n_particles"]),
         "N_ngb": int(ds.attrs["n_ngb"]),
         "dt_max": float(ds.attrs["dt_max"]),
+        "sigma_rho": float(
+            ds.attrs.get("initial_sigma_rho", ds.attrs.get("ic_sigma_rho", math.nan))
+        ),
         "seeds": int(ds.sizes.get("seed", 1)),
     }
     return point_row(comparison_table(ds), resolution, core_hours(ds))
@@ -105,15 +108,16 @@ def frontier_table(studies: Sequence[xr.Dataset]) -> pd.DataFrame:
 def frontier_markdown(df: pd.DataFrame) -> str:
     """The sweep's table as Markdown."""
     lines = [
-        "| L | N | N_ngb | h / h_paper | Δt_max | seeds | score | onset | Table I | Table II "
+        "| L | N | N_ngb | h / h_paper | Δt_max | σ_ρ | seeds | score | onset | Table I | Table II "
         "| " + " | ".join(SHOWN) + " | core-hours |",
-        "|" + "---|" * (11 + len(SHOWN)),
+        "|" + "---|" * (12 + len(SHOWN)),
     ]
     for r in df.to_dict("records"):
         shown = " | ".join("–" if not np.isfinite(r[k]) else f"{r[k]:.2f}" for k in SHOWN)
         lines.append(
             f"| {r['L']:g} | {r['N']} | {r['N_ngb']} | {r['h / h_paper']:.2f} | {r['dt_max']:g} "
-            f"| {r['seeds']} | **{r['score']} of {r['of']}** | {r.get('onset', 0)} "
+            f"| {r.get('sigma_rho', math.nan):.2g} | {r['seeds']} "
+            f"| **{r['score']} of {r['of']}** | {r.get('onset', 0)} "
             f"| {r.get('Table I', 0)} | {r.get('Table II', 0)} | {shown} "
             f"| {r['core_hours']:.3f} |"
         )

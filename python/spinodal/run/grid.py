@@ -29,6 +29,7 @@ __all__ = [
     "run_config",
     "run_yaml",
     "scenes",
+    "sigma_path",
     "study_run_config",
     "tau_value",
 ]
@@ -161,8 +162,10 @@ def study_run_config(
     seed: int | str,
     n_ngb: int | str,
     dt_max: float | str,
+    sigma_rho: float | str = "glass",
 ) -> dict[str, Any]:
-    """The run configuration of one run of the study at the path values given."""
+    """The run configuration of one run of the study at the path values given
+    (``sigma_rho``: the initial density scatter, ``"glass"`` for the glass's own)."""
     out = study["output"]
     snaps = out.get("snapshots", {"T0": [], "times": []})
     times = [float(s) for s in snaps.get("times", [])] if _in(T0, snaps.get("T0", [])) else []
@@ -184,8 +187,20 @@ def study_run_config(
             "histogram_bins": int(out.get("histogram_bins", 50)),
             "snapshots": times,
         },
-        layers=[study.get("run", {}), *overrides],
+        layers=[_noise_layer(sigma_rho), study.get("run", {}), *overrides],
     )
+
+
+def sigma_path(sigma_rho: float | str | None) -> str:
+    """The initial scatter as written in paths: ``glass`` (the glass's own) or a number."""
+    return "glass" if sigma_rho in (None, "glass") else fmt(sigma_rho)
+
+
+def _noise_layer(sigma_rho: float | str | None) -> dict[str, Any]:
+    """The run settings of an initial scatter: none for the glass's own."""
+    if sigma_path(sigma_rho) == "glass":
+        return {}
+    return {"noise": {"sigma_rho": float(sigma_rho)}}  # type: ignore[arg-type]
 
 
 # --------------------------------------------------------------------------------------
