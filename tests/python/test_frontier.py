@@ -10,7 +10,13 @@ import pandas as pd
 import xarray as xr
 from test_fidelity import _paper_like_table, _set
 
-from spinodal.paper.frontier import core_hours, frontier_markdown, point_row
+from spinodal.paper.frontier import (
+    benchmark_file,
+    core_hours,
+    cpu_hours,
+    frontier_markdown,
+    point_row,
+)
 
 RESOLUTION = {"L": 0.5, "N": 5000, "N_ngb": 100, "dt_max": 5e-3, "seeds": 1}
 
@@ -50,3 +56,16 @@ def test_the_markdown_has_every_point() -> None:
     rows = [point_row(_paper_like_table(), RESOLUTION, h) for h in (0.1, 0.2)]
     text = frontier_markdown(pd.DataFrame(rows))
     assert text.count("**26 of 26**") == 2
+
+
+def test_cpu_hours_come_from_the_runs_benchmark_files(tmp_path) -> None:
+    runs = [tmp_path / f"results/runs/L~1/T0~{T0}/run.nc" for T0 in (0.6, 0.8)]
+    for run, cpu in zip(runs, (1800.0, 5400.0), strict=True):
+        tsv = benchmark_file(str(run))
+        assert tsv == tmp_path / "results/benchmarks/runs/L~1" / run.parent.name / "run.tsv"
+        tsv.parent.mkdir(parents=True)
+        tsv.write_text(f"s\tcpu_time\n9999.0\t{cpu}\n")
+    ds = xr.Dataset({"run_path": (("T0",), np.array([str(r) for r in runs], dtype=object))})
+    assert math.isclose(cpu_hours(ds), 2.0)
+    benchmark_file(str(runs[0])).unlink()
+    assert math.isnan(cpu_hours(ds))

@@ -5,7 +5,9 @@ study of the couplings the fidelity score reads (ST, τ = 10⁻⁴, 1, 10 and PT
 at one resolution: box L, N, N_ngb, Δt_max. For each point this module gives the score
 (:mod:`spinodal.paper.fidelity`), a few of its numbers beside the paper's, and its cost
 in core-hours (each run's wall time times its threads, as the study dataset records
-them; the glass is not counted). The figure plots the score against the cost.
+them) and in CPU hours (Snakemake's benchmark files of the runs; the one that holds when
+other work shares the cores); the glass is not counted. The figure plots the score
+against the CPU hours (core-hours where those are missing).
 
 ``python -m spinodal.paper.frontier STUDY.nc ... --out frontier.csv`` writes the table
 (CSV and Markdown) and the figure (PNG and PDF) beside it.
@@ -47,6 +49,31 @@ SHOWN = {
     "t2 0.8 PT": ("Table II", 0.8, "PT", "t2"),
     "t1 1.0 PT": ("Table II", 1.0, "PT", "t1"),
 }
+
+
+def benchmark_file(run_path: str) -> Path:
+    """The Snakemake benchmark file of a study run: results/benchmarks/runs/.../run.tsv."""
+    path = Path(run_path)
+    parts = list(path.parts)
+    if "runs" not in parts:
+        raise ValueError(f"{run_path}: not a run of the workflow (no runs/ directory)")
+    k = len(parts) - 1 - parts[::-1].index("runs")
+    return Path(*parts[:k], "benchmarks", *parts[k:]).with_name("run.tsv")
+
+
+def cpu_hours(ds: xr.Dataset) -> float:
+    """Sum over the study's runs of the CPU time Snakemake measured (its benchmark files
+    beside results/runs/, column ``cpu_time``), in hours; NaN if any file is missing.
+    Unlike wall time it holds when other work shares the cores."""
+    total = 0.0
+    for run_path in np.asarray(ds["run_path"].values, dtype=object).ravel():
+        if not isinstance(run_path, str) or not run_path:
+            continue
+        tsv = benchmark_file(run_path)
+        if not tsv.is_file():
+            return math.nan
+        total += float(pd.read_csv(tsv, sep="\t")["cpu_time"].iloc[-1])
+    return total / 3600.0
 
 
 def core_hours(ds: xr.Dataset) -> float:
@@ -96,7 +123,9 @@ def study_point(ds: xr.Dataset) -> dict[str, Any]:
         ),
         "seeds": int(ds.sizes.get("seed", 1)),
     }
-    return point_row(comparison_table(ds), resolution, core_hours(ds))
+    row = point_row(comparison_table(ds), resolution, core_hours(ds))
+    row["cpu_hours"] = cpu_hours(ds)
+    return row
 
 
 def frontier_table(studies: Sequence[xr.Dataset]) -> pd.DataFrame:
@@ -109,8 +138,8 @@ def frontier_markdown(df: pd.DataFrame) -> str:
     """The sweep's table as Markdown."""
     lines = [
         "| L | N | N_ngb | h / h_paper | Δt_max | σ_ρ | seeds | score | onset | Table I | Table II "
-        "| " + " | ".join(SHOWN) + " | core-hours |",
-        "|" + "---|" * (12 + len(SHOWN)),
+        "| " + " | ".join(SHOWN) + " | core-hours | CPU hours |",
+        "|" + "---|" * (13 + len(SHOWN)),
     ]
     for r in df.to_dict("records"):
         shown = " | ".join("–" if not np.isfinite(r[k]) else f"{r[k]:.2f}" for k in SHOWN)
@@ -119,7 +148,7 @@ def frontier_markdown(df: pd.DataFrame) -> str:
             f"| {r.get('sigma_rho', math.nan):.2g} | {r['seeds']} "
             f"| **{r['score']} of {r['of']}** | {r.get('onset', 0)} "
             f"| {r.get('Table I', 0)} | {r.get('Table II', 0)} | {shown} "
-            f"| {r['core_hours']:.3f} |"
+            f"| {r['core_hours']:.3f} | {r.get('cpu_hours', math.nan):.3f} |"
         )
     paper = "paper: onset 0.8 by 0.45, β 2.23 (exp) and 0.46 (power), t1/t2 0.65/2.75 (PT 0.8), "
     paper += "t1 6.2 (PT 1.0)"
@@ -134,17 +163,19 @@ def frontier_figure(df: pd.DataFrame, out: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(5.0, 3.6))
-    ax.scatter(df["core_hours"], df["score"], c=df["N_ngb"], cmap="viridis", zorder=3)
-    for r in df.to_dict("records"):
+    cost = df["cpu_hours"].fillna(df["core_hours"]) if "cpu_hours" in df else df["core_hours"]
+    ax.scatter(cost, df["score"], c=df["N_ngb"], cmap="viridis", zorder=3)
+    for x, r in zip(cost, df.to_dict("records"), strict=True):
+        sigma = "" if not np.isfinite(r.get("sigma_rho", math.nan)) else f" σ={r['sigma_rho']:.1e}"
         ax.annotate(
-            f"L={r['L']:g} N={r['N']} ngb={r['N_ngb']}",
-            (r["core_hours"], r["score"]),
+            f"L={r['L']:g} N={r['N']} ngb={r['N_ngb']}{sigma}",
+            (x, r["score"]),
             fontsize=6,
             xytext=(3, 3),
             textcoords="offset points",
         )
     ax.set_xscale("log")
-    ax.set_xlabel("core-hours of the study's runs")
+    ax.set_xlabel("CPU hours of the point's runs")
     ax.set_ylabel(f"fidelity score (of {int(df['of'].max()) if len(df) else 26} rows)")
     ax.grid(alpha=0.3)
     fig.tight_layout()
