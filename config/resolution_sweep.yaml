@@ -17,9 +17,10 @@ grid:
 seeds: [1]
 
 points:
-  # the quick profile (h 1.46 x the paper's)
+  # the quick profile (config/quick.yaml): h 1.46 x the paper's, the glass's scatter
   - {box_length: 1.0, n_particles: 8192, n_ngb: 64, dt_max: 5.0e-3}
-  # the paper's h in a small box, N_ngb from 64 to 250
-  - {box_length: 0.5, n_particles: 3200, n_ngb: 64, dt_max: 5.0e-3}
+  # the paper's h in small boxes: N_ngb 100 (spacing 1.36 x the paper's) and 160 (1.16 x)
   - {box_length: 0.5, n_particles: 5000, n_ngb: 100, dt_max: 5.0e-3}
-  - {box_length: 0.5, n_particles: 8000, n_ngb: 160, dt_max: 5.0e-3}
+  - {box_length: 0.4, n_particles: 4096, n_ngb: 160, dt_max: 5.0e-3}
+  # ... and the paper's initial scatter (the default study)
+  - {box_length: 0.4, n_particles: 4096, n_ngb: 160, dt_max: 5.0e-3, sigma_rho: 3.5e-4}

@@ -91,6 +91,7 @@ def test_study_overrides_select_by_point_and_trim_snapshots() -> None:
     study["overrides"] = [
         {"match": {"T0": float(T0), "thermostat": "scaling"}, "run": {"time": {"t_max": 1.9}}},
         {"match": {"seed": 2}, "run": {"threads": 3}},
+        {"match": {"T0": [0.6, 0.7], "tau": [1e-3, 1e-2]}, "run": {"time": {"t_max": 2.0}}},
     ]
     hit = grid.study_run_config(
         study, T0=T0, thermostat="scaling", tau="0", seed="1", n_ngb="40", dt_max="0.005"
@@ -103,6 +104,17 @@ def test_study_overrides_select_by_point_and_trim_snapshots() -> None:
         study, T0=T0, thermostat="none", tau="inf", seed="2", n_ngb="40", dt_max="0.005"
     )
     assert miss["time"]["t_max"] == study["resolution"]["t_max"] and miss["threads"] == 3
+    # A list matches any of its values.
+    for T0_listed, tau in (("0.6", "0.01"), ("0.7", "0.001")):
+        short = grid.study_run_config(
+            study, T0=T0_listed, thermostat="timescale", tau=tau, seed="1", n_ngb="40",
+            dt_max="0.005",
+        )  # fmt: skip
+        assert short["time"]["t_max"] == 2.0
+    other = grid.study_run_config(
+        study, T0="0.8", thermostat="timescale", tau="0.01", seed="1", n_ngb="40", dt_max="0.005"
+    )
+    assert other["time"]["t_max"] == study["resolution"]["t_max"]
 
 
 def test_paper_check_run_config_layers_run_then_variant() -> None:
@@ -120,7 +132,7 @@ def test_paper_check_run_config_layers_run_then_variant() -> None:
         )
 
 
-@pytest.mark.parametrize("name", ["test.yaml", "config.yaml", "paper.yaml"])
+@pytest.mark.parametrize("name", ["test.yaml", "config.yaml", "quick.yaml", "paper.yaml"])
 def test_every_study_run_config_is_a_valid_run_config(name: str) -> None:
     study = yaml.safe_load((REPO / "config" / name).read_text())
     res = study["resolution"]
@@ -128,6 +140,7 @@ def test_every_study_run_config_is_a_valid_run_config(name: str) -> None:
         cfg = grid.study_run_config(
             study, **{k: scene[k] for k in ("T0", "thermostat", "tau", "seed")},
             n_ngb=res["n_ngb"], dt_max=res["dt_max"],
+            sigma_rho=grid.sigma_path(res.get("sigma_rho")),
         )  # fmt: skip
         text = grid.run_yaml(cfg, "a header")
         assert text.startswith("# a header\n")

@@ -154,8 +154,14 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            T0: {type: number}
-            tau: {type: number}
-            thermostat: {enum: [timescale, scaling, none]}
-            seed: {type: integer}
+            T0:
+              oneOf: [{type: number}, {type: array, minItems: 1, items: {type: number}}]
+            tau:
+              oneOf: [{type: number}, {type: array, minItems: 1, items: {type: number}}]
+            thermostat:
+              oneOf:
+                - {enum: [timescale, scaling, none]}
+                - {type: array, minItems: 1, items: {enum: [timescale, scaling, none]}}
+            seed:
+              oneOf: [{type: integer}, {type: array, minItems: 1, items: {type: integer}}]
         run: {type: object}

@@ -142,13 +142,15 @@ def _in(value: float | str, values: Iterable[float | str]) -> bool:
 
 
 def _matches(match: Mapping[str, Any], point: Mapping[str, Any]) -> bool:
-    """Whether an override's ``match`` (T0, thermostat, tau, seed) selects ``point``."""
+    """Whether an override's ``match`` (T0, thermostat, tau, seed; each a value or a list
+    of values, any of which matches) selects ``point``."""
     for key, want in match.items():
         have = point[key]
+        wants = want if isinstance(want, list) else [want]
         if key in ("thermostat", "seed"):
-            if str(have) != str(want):
+            if str(have) not in {str(w) for w in wants}:
                 return False
-        elif not math.isclose(float(have), float(want)):
+        elif not _in(have, wants):
             return False
     return True
 
