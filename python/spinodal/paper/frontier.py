@@ -129,9 +129,11 @@ def study_point(ds: xr.Dataset) -> dict[str, Any]:
 
 
 def frontier_table(studies: Sequence[xr.Dataset]) -> pd.DataFrame:
-    """Every point of the sweep, the cheapest first."""
+    """Every point of the sweep, the cheapest first (in CPU hours where every point has
+    them, else in wall core-hours)."""
     df = pd.DataFrame([study_point(ds) for ds in studies])
-    return df.sort_values("core_hours", ignore_index=True)
+    key = "cpu_hours" if df["cpu_hours"].notna().all() else "core_hours"
+    return df.sort_values(key, ignore_index=True)
 
 
 def frontier_markdown(df: pd.DataFrame) -> str:
@@ -162,7 +164,7 @@ def frontier_figure(df: pd.DataFrame, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(5.0, 3.6))
+    fig, ax = plt.subplots(figsize=(6.0, 3.8))
     cost = df["cpu_hours"].fillna(df["core_hours"]) if "cpu_hours" in df else df["core_hours"]
     ax.scatter(cost, df["score"], c=df["N_ngb"], cmap="viridis", zorder=3)
     for x, r in zip(cost, df.to_dict("records"), strict=True):
@@ -171,10 +173,12 @@ def frontier_figure(df: pd.DataFrame, out: Path) -> None:
             f"L={r['L']:g} N={r['N']} ngb={r['N_ngb']}{sigma}",
             (x, r["score"]),
             fontsize=6,
-            xytext=(3, 3),
+            xytext=(4, -2),
             textcoords="offset points",
         )
-    ax.set_xscale("log")
+    ax.margins(x=0.6)
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(0, int(df["of"].max()) + 1 if len(df) else 27)
     ax.set_xlabel("CPU hours of the point's runs")
     ax.set_ylabel(f"fidelity score (of {int(df['of'].max()) if len(df) else 26} rows)")
     ax.grid(alpha=0.3)
