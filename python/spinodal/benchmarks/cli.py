@@ -16,6 +16,7 @@ from pathlib import Path
 
 from spinodal.benchmarks import (
     ab,
+    flops,
     h_prediction,
     mpi_model,
     pairs,
@@ -46,6 +47,7 @@ CASES: dict[str, Case] = {
         study_run.CASE,
         pairs.CASE,
         h_prediction.CASE,
+        flops.CASE,
         ab.CASE,
     )
 }
