@@ -174,11 +174,12 @@ def run_callgrind(engine: Engine, spec: dict[str, Any], out: Path) -> dict[str, 
 
 
 def measured_dump(out: Path) -> Path:
-    """The dump of the measured steps: the one made at the second marker."""
+    """The dump of the measured steps: the one made at the second marker (callgrind
+    numbers the dumps it makes on the way, the one at the exit has no number)."""
     parts = list(callgrind.dump_parts(out / "callgrind.out"))
-    if len(parts) < 3:
-        raise RuntimeError(f"callgrind: {len(parts)} dumps, expected 3 (markers not found?)")
-    return parts[-2]
+    if len(parts) < 2:
+        raise RuntimeError(f"callgrind: {len(parts)} numbered dumps, expected 2 (no markers?)")
+    return parts[-1]
 
 
 def count(engine: Engine, spec: dict[str, Any]) -> dict[str, Any]:
