@@ -94,6 +94,11 @@ BYTES = {
 #: AVX-512 cores with two 512-bit FMA units: 2 × 8; SSE2: 2 × 2).
 FLOPS_PER_CYCLE = {"avx512": 32, "avx2": 16, "avx": 8, "sse2": 4}
 
+#: The passes whose counted functions are what their timer measures. Not the neighbour
+#: search (the cell lists the pair passes build are counted with it, timed with them) nor
+#: "other" (one of the step's two equation-of-state updates is timed with the density).
+TIMED_PASSES = ("density", "forces", "conduction")
+
 #: Selection lanes per executed popcnt (pair_select.hpp's AVX2 loop).
 SELECT_LANES = 4
 
@@ -253,14 +258,17 @@ def pass_bytes(name: str, candidates: float, pairs: float, cell_particles: float
 def roofline(
     counted: dict[str, Any],
     times: list[dict],
-    peak_core: float,
+    clock: float,
+    per_cycle: float,
     bandwidth: dict[str, float],
     cell_particles: float,
 ) -> dict[str, dict[str, Any]]:
     """Per pass: counted flops and instructions per particle-step, the measured µs, GFLOP/s
-    and % of the core's peak (ranges over the timed runs), and for the pair passes the
+    and % of the core's peak (ranges over the timed runs; ``clock`` in GHz), instructions
+    per cycle, and for the pair passes the
     model bytes, their arithmetic intensity and the bound each bandwidth sets."""
     per = counted["per"]
+    peak_core = clock * per_cycle
     pairs = counted["interacting_pairs_per_particle"] / 2.0  # each pair once
     out: dict[str, dict[str, Any]] = {}
     for name, row in counted["passes"].items():
@@ -276,11 +284,14 @@ def roofline(
             },
         }
         us = [t.get(name, 0.0) for t in times]
-        if times and min(us) > 0:
+        if name in TIMED_PASSES and times and min(us) > 0:
             gflops = [flops / (u * 1e3) for u in us]
             entry["us_per_particle_step"] = value_range(us)
             entry["gflops"] = [round(g, 2) for g in value_range(gflops)]
             entry["percent_of_peak"] = [round(100 * g / peak_core, 1) for g in value_range(gflops)]
+            # Counted instructions over the measured cycles (at the clock assumed).
+            ipc = [row["instructions"] / per / (u * clock) / 1e3 for u in us]
+            entry["instructions_per_cycle"] = [round(x, 2) for x in value_range(ipc)]
         if name in BYTES:
             cand = counted["candidates_per_particle_step"][name]
             model = pass_bytes(name, cand, pairs, cell_particles)
@@ -374,7 +385,7 @@ def run(args: argparse.Namespace) -> Result:
     per_cycle = args.flops_per_cycle or FLOPS_PER_CYCLE.get(isa, 4)
     peak_core = clock * per_cycle
     bandwidth = {} if args.no_bandwidth else bandwidths()
-    passes = roofline(counted, times, peak_core, bandwidth, 20.0)
+    passes = roofline(counted, times, clock, per_cycle, bandwidth, 20.0)
     total = sum(p["flops_per_particle_step"] for p in passes.values())
     return {
         "N": counted["per"] // args.steps,
