@@ -34,7 +34,20 @@ quiet_pip install -r environment.txt
 # Reinstall only when the installed engine was built from other sources than the
 # checkout's (the hash of spinodal.engine.identity, the one compiled into the engine) or
 # the package is not imported from this checkout; a missing install fails the check too.
+# An engine installed stripped of its symbol table (before pyproject.toml kept it) is
+# rebuilt too: callgrind, and so `spinodal bench flops`, needs the names of its functions.
+stripped() {
+  local so
+  so="$(python -c 'import spinodal._engine as e; print(e.__file__)' 2>/dev/null)" || return 1
+  ! python -m spinodal.benchmarks.callgrind --has-symbols "$so"
+}
 if stale="$(python -m spinodal.engine.identity --check-install "$ROOT" 2>&1 >/dev/null)"; then
+  stale=""
+  if stripped; then stale="the installed engine has no symbol table"; fi
+else
+  stale="${stale:-the installed engine does not match the checkout}"
+fi
+if [ -z "$stale" ]; then
   echo "[bootstrap] engine and package match the checkout: nothing to build" >&2
 else
   reason="${stale%%$'\n'*}"

@@ -76,6 +76,24 @@ def classify(mnemonic: str, operands: str) -> tuple[str, int] | None:
     return None
 
 
+def has_symbol_table(path: str | Path) -> bool:
+    """Whether the ELF file ``path`` has a ``.symtab`` section (is not stripped)."""
+    import struct
+
+    data = Path(path).read_bytes()
+    if data[:4] != b"\x7fELF" or data[4] != 2:  # 64-bit ELF only
+        return False
+    (shoff,) = struct.unpack_from("<Q", data, 0x28)
+    shentsize, shnum, shstrndx = struct.unpack_from("<HHH", data, 0x3A)
+    sections = [struct.unpack_from("<IIQQQQ", data, shoff + k * shentsize) for k in range(shnum)]
+    names_at = sections[shstrndx][4]  # the section-name table's file offset
+    for name, *_ in sections:
+        end = data.index(b"\0", names_at + name)
+        if data[names_at + name : end] == b".symtab":
+            return True
+    return False
+
+
 _OBJDUMP_LINE = re.compile(r"^\s*([0-9a-f]+):\s+(\S+)\s*([^#<]*)")
 
 
@@ -252,3 +270,11 @@ def dump_parts(prefix: Path) -> Iterator[Path]:
     """The dump files of one callgrind run (``PREFIX.1``, ``PREFIX.2``, ...), in order."""
     parts = [p for p in prefix.parent.glob(prefix.name + ".*") if p.suffix[1:].isdigit()]
     yield from sorted(parts, key=lambda p: int(p.suffix[1:]))
+
+
+if __name__ == "__main__":  # python -m spinodal.benchmarks.callgrind --has-symbols FILE
+    import sys
+
+    if len(sys.argv) != 3 or sys.argv[1] != "--has-symbols":
+        sys.exit("usage: python -m spinodal.benchmarks.callgrind --has-symbols FILE")
+    sys.exit(0 if has_symbol_table(sys.argv[2]) else 1)

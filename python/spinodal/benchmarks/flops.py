@@ -190,6 +190,11 @@ def measured_dump(out: Path) -> Path:
 def count(engine: Engine, spec: dict[str, Any]) -> dict[str, Any]:
     """Flops per pass and pairs of the measured steps of ``spec`` (see the module's text)."""
     so = engine_module(engine)
+    if not callgrind.has_symbol_table(so):
+        raise RuntimeError(
+            f"{so} has no symbol table (stripped): callgrind cannot name its functions; "
+            "./scripts/bootstrap.sh rebuilds it (pyproject.toml keeps the symbols)"
+        )
     with tempfile.TemporaryDirectory(prefix="spinodal-flops-") as tmp:
         out = Path(tmp)
         spec = {**spec, "particles": str(out / "particles.npz")}
@@ -206,11 +211,6 @@ def count(engine: Engine, spec: dict[str, Any]) -> dict[str, Any]:
     text = callgrind.objdump_text(so)
     tables = {engine_obj: callgrind.disassemble(so, text)}
     functions = callgrind.count_flops(prof, tables)
-    if not any("spinodal::" in k for k in functions):
-        raise RuntimeError(
-            f"{so} has no symbol table (stripped): callgrind cannot name its functions; "
-            "rebuild it from a checkout whose pyproject.toml keeps symbols"
-        )
     passes = callgrind.by_pass(functions)
     popcnt = callgrind.find_mnemonics(so, ("popcnt",), text)
     candidates = {
