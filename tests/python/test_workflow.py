@@ -260,7 +260,7 @@ def test_tiny_study_figures_and_tables(tiny_study: Path) -> None:
     assert fidelity[np.isclose(fidelity.T0, 0.8)].ours.notna().any()
     for name in ("table1", "table2", "fidelity"):
         text = (results / "tables" / f"{name}.md").read_text()
-        assert "Resolution: N = 500, N_ngb = 40" in text
+        assert "Resolution: L = 1, N = 500, N_ngb = 40" in text
         assert (results / "tables" / f"{name}.html").stat().st_size > 500
     logs = results / "logs"
     assert len(list((logs / "runs").rglob("run.log"))) == 8

@@ -225,3 +225,28 @@ ACCURACY_DOC_FIGURES = [work_precision_file(p, "png") for p in ACCURACY_PROBLEMS
 ACCURACY_DOC_TABLES = [work_precision_file(p, "csv") for p in ACCURACY_PROBLEMS] + [
     f"{STABILITY_DIR}/stability.csv"
 ]
+
+
+# The resolution sweep (config/resolution_sweep.yaml; rules/resolution_sweep.smk): the
+# fidelity score's runs at each of its points, through the study's own rules.
+SWEEP_CONFIG = config.get(
+    "resolution_sweep", str(Path(workflow.basedir).parent / "config" / "resolution_sweep.yaml")
+)
+SWEEP = yaml.safe_load(Path(SWEEP_CONFIG).read_text(encoding="utf-8"))
+SWEEP_DIR = "results/resolution"
+SWEEP_POINTS = [resolution_dir(point) for point in SWEEP["points"]]
+
+
+def sweep_runs(wildcards):
+    """The run files of one point of the sweep (its resolution directory)."""
+    res_dir = "/".join(
+        f"{name}~{value}"
+        for name, value in (
+            ("L", wildcards.L),
+            ("N", wildcards.N),
+            ("ngb", wildcards.ngb),
+            ("dt", wildcards.dt),
+            ("sigma", wildcards.sigma),
+        )
+    )
+    return [run_file(scene, res_dir=res_dir) for scene in GRID_CONFIGS.scenes(SWEEP)]

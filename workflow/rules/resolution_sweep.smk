@@ -2,21 +2,6 @@
 # the score's couplings at each resolution -> results/resolution/frontier.{csv,md,png}.
 # Its runs go through the study's rules (rules/runs.smk, rules/glass.smk).
 
-SWEEP_CONFIG = config.get(
-    "resolution_sweep", str(Path(workflow.basedir).parent / "config" / "resolution_sweep.yaml")
-)
-SWEEP = yaml.safe_load(Path(SWEEP_CONFIG).read_text(encoding="utf-8"))
-SWEEP_DIR = "results/resolution"
-SWEEP_POINTS = [resolution_dir(point) for point in SWEEP["points"]]
-
-
-def sweep_runs(wildcards):
-    """The run files of one point of the sweep (its resolution directory)."""
-    res_dir = f"L~{wildcards.L}/N~{wildcards.N}/ngb~{wildcards.ngb}/dt~{wildcards.dt}"
-    res_dir += f"/sigma~{wildcards.sigma}"
-    return [run_file(scene, res_dir=res_dir) for scene in GRID_CONFIGS.scenes(SWEEP)]
-
-
 rule sweep_reduce:
     input:
         runs=sweep_runs,
