@@ -7,6 +7,7 @@ add_library(spinodal_engine STATIC
   src/errors.cpp
   src/forces.cpp
   src/particles.cpp
+  src/select_path.cpp
   src/simulation.cpp
   src/thermodynamics.cpp
   src/thermostat.cpp
@@ -44,6 +45,8 @@ if(SPINODAL_NATIVE)
   endif()
 endif()
 target_compile_options(spinodal_engine PRIVATE -Wall -Wextra -Wpedantic -Wshadow ${SPINODAL_OPT_FLAGS})
+# The C++ tests compile the engine's inline headers (the pair selection) with these flags too.
+set(SPINODAL_OPT_FLAGS "${SPINODAL_OPT_FLAGS}" PARENT_SCOPE)
 list(JOIN SPINODAL_OPT_FLAGS " " SPINODAL_FLAGS_STRING)
 target_compile_definitions(spinodal_engine PRIVATE
   SPINODAL_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"

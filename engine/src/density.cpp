@@ -12,10 +12,6 @@
 #include "spinodal/mpi/ghost_cells.hpp"
 #include "spinodal/pair_select.hpp"
 
-#if (defined(__AVX512F__) && defined(__AVX512VL__)) || defined(__AVX2__)
-#include <immintrin.h>
-#endif
-
 namespace spinodal {
 
 namespace {
@@ -86,76 +82,18 @@ void distances_from_buffer(const Particles& p, std::size_t i, const DensityBuffe
 
 // The buffered particles within `radius` of particle i, with their places in the buffer:
 // the few hundred a Newton solve near the predicted h needs, out of the thousands of the
-// cell's buffer. Distances and selection in one branch-free pass (AVX-512 compress, or
-// AVX2 with a table of left-packing permutations).
+// cell's buffer (pair_select.hpp's select_near, by the form `path`).
 void near_candidates(const Particles& p, std::size_t i, const DensityBuffer& buf, double radius,
-                     Candidates& near) {
+                     SelectPath path, Candidates& near) {
   const std::size_t n = buf.x.size();
   if (near.r2.size() < n) {
     near.r2.resize(n);
     near.m_store.resize(n);
     near.index.resize(n);
   }
-  const double xi = p.pos.x()[i], yi = p.pos.y()[i], zi = p.pos.z()[i];
-  const double R2 = radius * radius;
-  const double *bx = buf.x.data(), *by = buf.y.data(), *bz = buf.z.data(), *bm = buf.m.data();
-  double* out_r2 = near.r2.data();
-  double* out_m = near.m_store.data();
-  std::uint32_t* out_index = near.index.data();
-  std::size_t kept = 0, k = 0;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-  const __m512d vx = _mm512_set1_pd(xi), vy = _mm512_set1_pd(yi), vz = _mm512_set1_pd(zi);
-  const __m512d vR2 = _mm512_set1_pd(R2);
-  __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  const __m256i eight = _mm256_set1_epi32(8);
-  for (; k + 8 <= n; k += 8) {
-    const __m512d dx = _mm512_sub_pd(vx, _mm512_loadu_pd(bx + k));
-    const __m512d dy = _mm512_sub_pd(vy, _mm512_loadu_pd(by + k));
-    const __m512d dz = _mm512_sub_pd(vz, _mm512_loadu_pd(bz + k));
-    const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __mmask8 keep = _mm512_cmp_pd_mask(r2, vR2, _CMP_LT_OQ);
-    _mm512_mask_compressstoreu_pd(out_r2 + kept, keep, r2);
-    _mm512_mask_compressstoreu_pd(out_m + kept, keep, _mm512_loadu_pd(bm + k));
-    _mm256_mask_compressstoreu_epi32(out_index + kept, keep, lane);
-    lane = _mm256_add_epi32(lane, eight);
-    kept += static_cast<std::size_t>(__builtin_popcount(keep));
-  }
-#elif defined(__AVX2__)
-  // Four lanes at a time; the kept ones are packed left by a table permutation and all
-  // four stored (kept <= k, so the store stays inside the arrays; what lies past `kept`
-  // is overwritten or ignored).
-  const __m256d vx = _mm256_set1_pd(xi), vy = _mm256_set1_pd(yi), vz = _mm256_set1_pd(zi);
-  const __m256d vR2 = _mm256_set1_pd(R2);
-  __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
-  const __m128i four = _mm_set1_epi32(4);
-  for (; k + 4 <= n; k += 4) {
-    const __m256d dx = _mm256_sub_pd(vx, _mm256_loadu_pd(bx + k));
-    const __m256d dy = _mm256_sub_pd(vy, _mm256_loadu_pd(by + k));
-    const __m256d dz = _mm256_sub_pd(vz, _mm256_loadu_pd(bz + k));
-    const __m256d r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
-    const int keep = _mm256_movemask_pd(_mm256_cmp_pd(r2, vR2, _CMP_LT_OQ));
-    const __m256i perm =
-        _mm256_load_si256(reinterpret_cast<const __m256i*>(kLeftPack.doubles[keep]));
-    const __m128i perm_int = _mm_load_si128(reinterpret_cast<const __m128i*>(kLeftPack.ints[keep]));
-    _mm256_storeu_pd(out_r2 + kept,
-                     _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(r2), perm)));
-    _mm256_storeu_pd(out_m + kept, _mm256_castps_pd(_mm256_permutevar8x32_ps(
-                                       _mm256_castpd_ps(_mm256_loadu_pd(bm + k)), perm)));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(out_index + kept),
-                     _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(lane), perm_int)));
-    lane = _mm_add_epi32(lane, four);
-    kept += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(keep)));
-  }
-#endif
-  for (; k < n; ++k) {  // branch-free: every entry is written, only the near ones kept
-    const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    out_r2[kept] = r2;
-    out_m[kept] = bm[k];
-    out_index[kept] = static_cast<std::uint32_t>(k);
-    kept += r2 < R2 ? 1 : 0;
-  }
-  near.count = kept;
+  near.count = select_near(path, p.pos.x()[i], p.pos.y()[i], p.pos.z()[i], radius * radius,
+                           buf.x.data(), buf.y.data(), buf.z.data(), buf.m.data(), n,
+                           near.r2.data(), near.m_store.data(), near.index.data());
   near.m = near.m_store.data();
 }
 
@@ -345,7 +283,7 @@ struct SolveCounts {
 // h grows past them, and over ever wider searches in the rare case that it grows past
 // the buffer.
 SolveCounts solve_particle(Particles& p, const CellGrid& grid, int c, std::size_t i, double radius,
-                           const DensityBuffer& buf, int n_ngb, double h_tolerance,
+                           const DensityBuffer& buf, int n_ngb, double h_tolerance, SelectPath path,
                            bool velocity_gradient, std::vector<double>& drho_dh, SolveScratch& s) {
   constexpr double k4pi3 = 4.0 * kPi / 3.0;
   const double box_min = std::min({grid.box()[0], grid.box()[1], grid.box()[2]});
@@ -359,7 +297,7 @@ SolveCounts solve_particle(Particles& p, const CellGrid& grid, int c, std::size_
   // The root lies close to h1: solve first over the candidates within a margin
   // of it (a few hundred), and over the whole buffer only if h must grow past it.
   const double r_near = std::min(radius, kNearMargin * std::max(h0, h1));
-  near_candidates(p, i, buf, r_near, s.near);
+  near_candidates(p, i, buf, r_near, path, s.near);
   HSolution sol = solve_smoothing_length(s.near, h1, target, r_near, h_tolerance);
   bool from_near = true;
   if (sol.status == SolveStatus::needs_wider_search && r_near < radius) {
@@ -402,12 +340,12 @@ SolveCounts solve_particle(Particles& p, const CellGrid& grid, int c, std::size_
 }  // namespace
 
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
-                             bool velocity_gradient, const unsigned char* ghost) {
+                             SelectPath path, bool velocity_gradient, const unsigned char* ghost) {
   // First the sums at the present (predicted) h, pair-symmetric; then a Newton solve,
   // cell by cell, for the particles whose kernel does not yet hold N_ngb masses.
   std::vector<double>& drho_dh = p.scratch_inv_h;  // free until the force pass
   const GhostCells ghost_cells(grid, ghost);
-  density_at_present_h(p, grid, drho_dh, velocity_gradient, ghost_cells);
+  density_at_present_h(p, grid, drho_dh, velocity_gradient, ghost_cells, path);
   constexpr double k4pi3 = 4.0 * kPi / 3.0;
   long iterations = static_cast<long>(p.n), wide = 0;
   long too_wide = -1;  // a particle whose h would exceed the box
@@ -436,7 +374,7 @@ DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, doub
         fill_buffer(p, grid, c, radius, cells, velocity_gradient, buf);
         for (std::size_t i = begin; i < end; ++i) {
           if (converged(i)) continue;
-          const SolveCounts n = solve_particle(p, grid, c, i, radius, buf, n_ngb, h_tolerance,
+          const SolveCounts n = solve_particle(p, grid, c, i, radius, buf, n_ngb, h_tolerance, path,
                                                velocity_gradient, drho_dh, scratch);
           iterations += n.iterations;
           wide += n.wide;

@@ -212,13 +212,13 @@ class DensityPass {
 }  // namespace
 
 void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
-                          bool velocity_gradient, const GhostCells& ghost_cells) {
+                          bool velocity_gradient, const GhostCells& ghost_cells, SelectPath path) {
   if (velocity_gradient) {
     DensityPass<true> pass(p, drho_dh);
-    run_pair_pass(p, grid, ghost_cells, pass);
+    run_pair_pass(p, grid, ghost_cells, path, pass);
   } else {
     DensityPass<false> pass(p, drho_dh);
-    run_pair_pass(p, grid, ghost_cells, pass);
+    run_pair_pass(p, grid, ghost_cells, path, pass);
   }
 }
 

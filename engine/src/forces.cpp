@@ -290,7 +290,7 @@ template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 void force_loop(Particles& p, const CellGrid& grid, const Params& params, ConductionPairs* record,
                 const GhostCells& ghost_cells) {
   ForcePass<kMomentum, kViscosity, kConduction, kRecord> pass(p, grid, params, record);
-  run_pair_pass(p, grid, ghost_cells, pass);
+  run_pair_pass(p, grid, ghost_cells, params.select_path, pass);
 }
 
 }  // namespace

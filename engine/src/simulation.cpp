@@ -92,6 +92,7 @@ Simulation::Simulation(std::size_t n, const double* pos, const double* vel, cons
                        bool distributed)
     : params_(params), box_(box), n_global_(n) {
   check_params(params, box, n);
+  params_.select_path = resolve_select_path(params.select_path);
 #ifdef _OPENMP
   if (params.threads > 0) omp_set_num_threads(params.threads);
 #endif
@@ -212,7 +213,7 @@ DensityStats Simulation::neighbours_and_density(bool velocity_gradient) {
     d.before_density(p_);
     cpu0 = cpu_seconds();
     const DensityStats s = compute_density(p_, grid_, params_.n_ngb, params_.h_tolerance,
-                                           velocity_gradient, d.ghost_flags());
+                                           params_.select_path, velocity_gradient, d.ghost_flags());
     timers_.compute_cpu += cpu_seconds() - cpu0;
     watch.lap(timers_.density);
     if (d.density_complete(p_)) return s;

@@ -23,6 +23,8 @@ namespace py = pybind11;
 using spinodal::ConductionIntegrator;
 using spinodal::MpiStats;
 using spinodal::Params;
+using spinodal::select_path_from_name;
+using spinodal::select_path_name;
 using spinodal::Simulation;
 using spinodal::ThermostatKind;
 using spinodal::ViscositySoundSpeed;
@@ -177,6 +179,12 @@ void bind_params(py::module_& m) {
       .def_readwrite("temperature_factor", &Params::temperature_factor)
       .def_readwrite("h_tolerance", &Params::h_tolerance)
       .def_readwrite("cell_particles", &Params::cell_particles)
+      .def_property(
+          "select_path",
+          [](const Params& p) { return std::string(select_path_name(p.select_path)); },
+          [](Params& p, const std::string& name) { p.select_path = select_path_from_name(name); },
+          "The form of the pair selection: auto (the fastest measured here), scalar, avx2, "
+          "avx512-compress-store or avx512-register (speed only, the same bits)")
       .def_property(
           "momentum", [](const Params& p) { return p.physics.momentum; },
           [](Params& p, bool v) { p.physics.momentum = v; })
@@ -361,6 +369,10 @@ void bind_ranks(py::class_<Simulation>& sim) {
 // The clock, the limits of the step, the timers and the global sums.
 void bind_diagnostics(py::class_<Simulation>& sim) {
   sim.def_property_readonly("n", [](const Simulation& s) { return s.particles().n; })
+      .def_property_readonly(
+          "select_path",
+          [](const Simulation& s) { return std::string(select_path_name(s.params().select_path)); },
+          "The form of the pair selection this run uses (auto resolved)")
       .def_property_readonly("time", &Simulation::time)
       .def_property_readonly("step", &Simulation::step_count)
       .def_property_readonly("dt", &Simulation::dt_next, "The next time step")
@@ -475,6 +487,23 @@ void bind_build(py::module_& m) {
 #endif
     return d;
   });
+  m.def(
+      "select_calibration",
+      []() {
+        const spinodal::SelectCalibration& cal = spinodal::select_calibration();
+        py::dict ns;
+        for (int k = 0; k < spinodal::kSelectPaths; ++k) {
+          const double t = cal.ns_per_candidate[static_cast<std::size_t>(k)];
+          ns[select_path_name(static_cast<spinodal::SelectPath>(k))] =
+              std::isnan(t) ? py::object(py::none()) : py::object(py::float_(t));
+        }
+        py::dict d;
+        d["fastest"] = select_path_name(cal.fastest);
+        d["ns_per_candidate"] = ns;
+        return d;
+      },
+      "The pair selection's forms timed on this CPU (ns per candidate; None: does not run "
+      "here) and the fastest, which select_path 'auto' takes.");
   m.def("set_threads", [](int n) {
 #ifdef _OPENMP
     if (n > 0) omp_set_num_threads(n);

@@ -3,7 +3,7 @@ foreach(name test_kernel test_eos test_brute_force test_cell_grid test_h_predict
              test_pair_select test_particle_fields)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE spinodal_engine)
-  target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic)
+  target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic ${SPINODAL_OPT_FLAGS})
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
 

@@ -83,9 +83,13 @@ struct ConductionPairs {
       const __m512d cv = _mm512_loadu_pd(c + k);
       const __mmask8 keep = _mm512_cmp_pd_mask(cv, zero, _CMP_NEQ_OQ);
       if (!keep) continue;
-      _mm256_mask_compressstoreu_ps(out_c + kept, keep, _mm512_maskz_cvtpd_ps(0xFF, cv));
-      _mm256_mask_compressstoreu_epi32(out_j + kept, keep,
-                                       _mm256_loadu_si256(reinterpret_cast<const __m256i*>(j + k)));
+      // Compressed into registers and stored whole (room: 8 past l.size + count): the
+      // compress store to memory can be slow microcode on some CPUs (select_path.hpp).
+      _mm256_storeu_ps(out_c + kept,
+                       _mm256_maskz_compress_ps(keep, _mm512_maskz_cvtpd_ps(0xFF, cv)));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(out_j + kept),
+                          _mm256_maskz_compress_epi32(
+                              keep, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(j + k))));
       kept += static_cast<std::size_t>(__builtin_popcount(keep));
     }
 #endif

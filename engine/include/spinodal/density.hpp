@@ -17,6 +17,7 @@
 
 #include "spinodal/cell_grid.hpp"
 #include "spinodal/particles.hpp"
+#include "spinodal/select_path.hpp"
 
 namespace spinodal {
 
@@ -32,8 +33,10 @@ struct DensityStats {
 // candidates, for the particles it moves.
 // `ghost` (optional, one flag per particle): copies of other ranks' particles (mpi/halo.hpp),
 // which enter the sums of the others but whose own h and density come from their owner.
+// `path`: the form of the pair selection (select_path.hpp), a concrete one.
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
-                             bool velocity_gradient = false, const unsigned char* ghost = nullptr);
+                             SelectPath path, bool velocity_gradient = false,
+                             const unsigned char* ghost = nullptr);
 
 // The h of the next step from the continuity equation at fixed N_ngb m_i, h^3 rho = const:
 // ln h changes by -1/3 of the change of ln rho over the step dt. g = (drho/dt)/rho now.

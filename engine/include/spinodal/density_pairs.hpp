@@ -10,6 +10,7 @@
 #include "spinodal/cell_grid.hpp"
 #include "spinodal/mpi/ghost_cells.hpp"
 #include "spinodal/particles.hpp"
+#include "spinodal/select_path.hpp"
 
 namespace spinodal {
 
@@ -37,6 +38,6 @@ inline KernelSums kernel_sums(double q) {
 // Writes p.rho and drho_dh (n values); with velocity_gradient also p.div_v and p.curl_v
 // (balsara.hpp), in the same pass. Uses p.scratch_pf for 1/h and p.scratch_thread_sums.
 void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
-                          bool velocity_gradient, const GhostCells& ghost_cells);
+                          bool velocity_gradient, const GhostCells& ghost_cells, SelectPath path);
 
 }  // namespace spinodal

@@ -7,10 +7,10 @@
 // h of the cell's box are copied, shifted to the right periodic image, into contiguous
 // buffers, the cell's own particles first and in order. Each particle i of the cell is
 // then paired with the buffered particles after it that lie within max(h_i, h_j)
-// (pair_select.hpp), so every pair is visited once and gives to both sides. What the
-// pairs give to the buffered particles is added to the thread's sums when the cell is
-// done. Cells go to the threads in static round-robin chunks: each thread's sums, and so
-// the result, are the same bits on every run with the same number of threads.
+// (pair_select.hpp, by the form `path` of select_path.hpp), so every pair is visited once and gives
+// to both sides. What the pairs give to the buffered particles is added to the thread's sums when
+// the cell is done. Cells go to the threads in static round-robin chunks: each thread's sums, and
+// so the result, are the same bits on every run with the same number of threads.
 //
 // A kernel has, for one thread:
 //   void start(const PairBuffer& b)    the cell's PairBuffer (below) is complete: copy the
@@ -52,7 +52,7 @@ struct PairBuffer {
 template <class Kernel>
 void cell_pairs(const Particles& p, const CellGrid& grid, int c,
                 const std::vector<NeighbourCell>& cells, const GhostCells& ghost_cells,
-                PairBuffer& b, Kernel& kernel) {
+                SelectPath path, PairBuffer& b, Kernel& kernel) {
   b.index.clear();
   for (auto* v : {&b.x, &b.y, &b.z, &b.h2}) v->clear();
   auto h_of = [&](std::size_t j) { return p.h[j]; };
@@ -72,7 +72,7 @@ void cell_pairs(const Particles& p, const CellGrid& grid, int c,
   for (std::size_t i = begin; i < end; ++i) {
     const std::size_t li = i - begin;  // i's own place in the buffer
     const std::size_t n_sel =
-        select_pairs(p.pos.x()[i], p.pos.y()[i], p.pos.z()[i], p.h[i] * p.h[i], b.x.data(),
+        select_pairs(path, p.pos.x()[i], p.pos.y()[i], p.pos.z()[i], p.h[i] * p.h[i], b.x.data(),
                      b.y.data(), b.z.data(), b.h2.data(), li + 1, nb, b.sel.data());
     kernel.row(i, li, b, n_sel);
   }
@@ -81,7 +81,7 @@ void cell_pairs(const Particles& p, const CellGrid& grid, int c,
 
 template <class Pass>
 void run_pair_pass(const Particles& p, const CellGrid& grid, const GhostCells& ghost_cells,
-                   Pass& pass) {
+                   SelectPath path, Pass& pass) {
   const int n_cells = grid.n_cells();
   const std::size_t n = p.n;
 #pragma omp parallel
@@ -96,7 +96,7 @@ void run_pair_pass(const Particles& p, const CellGrid& grid, const GhostCells& g
       if (grid.cell_begin(c) == grid.cell_end(c)) continue;
       grid.pair_cells(c, cells);
       if (!ghost_cells.needed(c, cells)) continue;
-      cell_pairs(p, grid, c, cells, ghost_cells, b, kernel);
+      cell_pairs(p, grid, c, cells, ghost_cells, path, b, kernel);
     }
     // (The implicit barrier of the loop: every thread's sums are complete.)
 #pragma omp for schedule(static)

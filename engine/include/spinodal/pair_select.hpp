@@ -7,103 +7,121 @@
 // as much on a candidate out of range as on a real pair, since the loops are branch-free.
 // select_pairs therefore computes r^2 over the whole row first (a short vectorised loop)
 // and packs the places k of the candidates within max(h_i, h_k) to the front of `sel`; the
-// physics then runs over `sel` only.
+// physics then runs over `sel` only. select_near does the same for the density pass's
+// Newton solve, which needs the candidates within a radius with their r^2 and masses.
 //
 // The selection keeps every pair whose kernel terms can be non-zero (a margin of 1e-12
 // in r^2 covers the rounding of q = r / h), so the sums are those of the whole row up to
 // the order in which the vector lanes add them.
+//
+// Each function comes in several forms (select_path.hpp: scalar here, the x86 vector forms
+// in pair_select_x86.hpp), chosen per call by `path`; a pass chooses once, so the branch
+// is the same for every row. Every form computes r^2 with the same fused operations and
+// compares it in the same way, so all of them keep the same places in the same order, to
+// the bit. (A build without FMA, -march below x86-64-v3, computes the scalar form's r^2
+// unfused: it may then differ from the vector forms in the last bit.)
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
-#if (defined(__AVX512F__) && defined(__AVX512VL__)) || defined(__AVX2__)
-#include <immintrin.h>
-#endif
+#include "spinodal/select_path.hpp"
 
 namespace spinodal {
 
-#if !(defined(__AVX512F__) && defined(__AVX512VL__)) && defined(__AVX2__)
-// AVX2 has no compress store. For each 4-bit mask of kept lanes, the permutation that
-// packs those lanes to the front: as 32-bit halves of 4 doubles (for vpermps over 8
-// floats) and as 4 32-bit lanes (for indices).
-struct LeftPack {
-  alignas(32) std::int32_t doubles[16][8];
-  alignas(16) std::int32_t ints[16][4];
-};
-constexpr LeftPack make_left_pack() {
-  LeftPack t{};
-  for (int mask = 0; mask < 16; ++mask) {
-    int kept = 0;
-    for (int lane = 0; lane < 4; ++lane) {
-      if (!(mask & (1 << lane))) continue;
-      t.doubles[mask][2 * kept] = 2 * lane;
-      t.doubles[mask][2 * kept + 1] = 2 * lane + 1;
-      t.ints[mask][kept] = lane;
-      ++kept;
-    }
-  }
-  return t;
-}
-inline constexpr LeftPack kLeftPack = make_left_pack();
-#endif
-
 // Widening of max(h_i, h_k)^2 so that rounding never drops a pair with q < 1.
 inline constexpr double kSelectMargin = 1.0 + 1e-12;
+
+// r^2 as every form computes it: dz^2 + (dy^2 + dx^2), fused where the build has FMA
+// (the vector forms always fuse; without FMA hardware only the scalar form runs).
+inline double select_r2(double dx, double dy, double dz) {
+#ifdef __FP_FAST_FMA
+  return std::fma(dz, dz, std::fma(dy, dy, dx * dx));
+#else
+  return dz * dz + (dy * dy + dx * dx);
+#endif
+}
 
 // The places k in [begin, end) of the buffered particles (bx, by, bz, squared smoothing
 // lengths bh2) within max(h_i, h_k) of particle i at (xi, yi, zi) with hi2 = h_i^2,
 // written in order to sel[0..count). Returns count. `sel` must have room for
 // end - begin + 8 entries (whole vectors are stored).
-inline std::size_t select_pairs(double xi, double yi, double zi, double hi2, const double* bx,
-                                const double* by, const double* bz, const double* bh2,
-                                std::size_t begin, std::size_t end, std::uint32_t* sel) {
-  std::size_t kept = 0, k = begin;
+inline std::size_t select_pairs_scalar(double xi, double yi, double zi, double hi2,
+                                       const double* bx, const double* by, const double* bz,
+                                       const double* bh2, std::size_t begin, std::size_t end,
+                                       std::uint32_t* sel) {
   const double hi2m = hi2 * kSelectMargin;
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-  const __m512d vx = _mm512_set1_pd(xi), vy = _mm512_set1_pd(yi), vz = _mm512_set1_pd(zi);
-  const __m512d vhi2 = _mm512_set1_pd(hi2m), margin = _mm512_set1_pd(kSelectMargin);
-  __m256i lane = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-                                  _mm256_set1_epi32(static_cast<int>(begin)));
-  const __m256i eight = _mm256_set1_epi32(8);
-  for (; k + 8 <= end; k += 8) {
-    const __m512d dx = _mm512_sub_pd(vx, _mm512_loadu_pd(bx + k));
-    const __m512d dy = _mm512_sub_pd(vy, _mm512_loadu_pd(by + k));
-    const __m512d dz = _mm512_sub_pd(vz, _mm512_loadu_pd(bz + k));
-    const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __m512d reach2 = _mm512_max_pd(vhi2, _mm512_mul_pd(_mm512_loadu_pd(bh2 + k), margin));
-    const __mmask8 keep = _mm512_cmp_pd_mask(r2, reach2, _CMP_LT_OQ);
-    _mm256_mask_compressstoreu_epi32(sel + kept, keep, lane);
-    lane = _mm256_add_epi32(lane, eight);
-    kept += static_cast<std::size_t>(__builtin_popcount(keep));
-  }
-#elif defined(__AVX2__)
-  const __m256d vx = _mm256_set1_pd(xi), vy = _mm256_set1_pd(yi), vz = _mm256_set1_pd(zi);
-  const __m256d vhi2 = _mm256_set1_pd(hi2m), margin = _mm256_set1_pd(kSelectMargin);
-  __m128i lane = _mm_add_epi32(_mm_setr_epi32(0, 1, 2, 3), _mm_set1_epi32(static_cast<int>(begin)));
-  const __m128i four = _mm_set1_epi32(4);
-  for (; k + 4 <= end; k += 4) {
-    const __m256d dx = _mm256_sub_pd(vx, _mm256_loadu_pd(bx + k));
-    const __m256d dy = _mm256_sub_pd(vy, _mm256_loadu_pd(by + k));
-    const __m256d dz = _mm256_sub_pd(vz, _mm256_loadu_pd(bz + k));
-    const __m256d r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dx, dx)));
-    const __m256d reach2 = _mm256_max_pd(vhi2, _mm256_mul_pd(_mm256_loadu_pd(bh2 + k), margin));
-    const int keep = _mm256_movemask_pd(_mm256_cmp_pd(r2, reach2, _CMP_LT_OQ));
-    const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kLeftPack.ints[keep]));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(sel + kept),
-                     _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(lane), perm)));
-    lane = _mm_add_epi32(lane, four);
-    kept += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(keep)));
-  }
-#endif
-  for (; k < end; ++k) {  // branch-free: every place is written, only the near ones kept
-    const double dx = xi - bx[k], dy = yi - by[k], dz = zi - bz[k];
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    const double reach2 = hi2m > bh2[k] * kSelectMargin ? hi2m : bh2[k] * kSelectMargin;
+  std::size_t kept = 0;
+  for (std::size_t k = begin; k < end; ++k) {  // branch-free: every place is written
+    const double r2 = select_r2(xi - bx[k], yi - by[k], zi - bz[k]);
+    const double hk2m = bh2[k] * kSelectMargin;
     sel[kept] = static_cast<std::uint32_t>(k);
-    kept += r2 < reach2 ? 1 : 0;
+    kept += r2 < (hi2m > hk2m ? hi2m : hk2m) ? 1 : 0;
   }
   return kept;
+}
+
+// The buffered particles k in [0, n) with r^2 < R2 from (xi, yi, zi): their r^2, masses
+// bm[k] and places k, in order, in out_r2, out_m and out_index[0..count). Returns count.
+// The outputs must have room for n entries.
+inline std::size_t select_near_scalar(double xi, double yi, double zi, double R2, const double* bx,
+                                      const double* by, const double* bz, const double* bm,
+                                      std::size_t n, double* out_r2, double* out_m,
+                                      std::uint32_t* out_index) {
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < n; ++k) {  // branch-free: every entry is written
+    const double r2 = select_r2(xi - bx[k], yi - by[k], zi - bz[k]);
+    out_r2[kept] = r2;
+    out_m[kept] = bm[k];
+    out_index[kept] = static_cast<std::uint32_t>(k);
+    kept += r2 < R2 ? 1 : 0;
+  }
+  return kept;
+}
+
+}  // namespace spinodal
+
+#include "spinodal/pair_select_x86.hpp"
+
+namespace spinodal {
+
+// select_pairs_scalar's result, by the form `path` (a concrete path that runs here).
+inline std::size_t select_pairs(SelectPath path, double xi, double yi, double zi, double hi2,
+                                const double* bx, const double* by, const double* bz,
+                                const double* bh2, std::size_t begin, std::size_t end,
+                                std::uint32_t* sel) {
+  switch (path) {
+#ifdef SPINODAL_X86_PATHS
+    case SelectPath::avx2:
+      return select_pairs_avx2(xi, yi, zi, hi2, bx, by, bz, bh2, begin, end, sel);
+    case SelectPath::avx512_compress_store:
+      return select_pairs_avx512<true>(xi, yi, zi, hi2, bx, by, bz, bh2, begin, end, sel);
+    case SelectPath::avx512_register:
+      return select_pairs_avx512<false>(xi, yi, zi, hi2, bx, by, bz, bh2, begin, end, sel);
+#endif
+    default:
+      return select_pairs_scalar(xi, yi, zi, hi2, bx, by, bz, bh2, begin, end, sel);
+  }
+}
+
+// select_near_scalar's result, by the form `path` (a concrete path that runs here).
+inline std::size_t select_near(SelectPath path, double xi, double yi, double zi, double R2,
+                               const double* bx, const double* by, const double* bz,
+                               const double* bm, std::size_t n, double* out_r2, double* out_m,
+                               std::uint32_t* out_index) {
+  switch (path) {
+#ifdef SPINODAL_X86_PATHS
+    case SelectPath::avx2:
+      return select_near_avx2(xi, yi, zi, R2, bx, by, bz, bm, n, out_r2, out_m, out_index);
+    case SelectPath::avx512_compress_store:
+      return select_near_avx512<true>(xi, yi, zi, R2, bx, by, bz, bm, n, out_r2, out_m, out_index);
+    case SelectPath::avx512_register:
+      return select_near_avx512<false>(xi, yi, zi, R2, bx, by, bz, bm, n, out_r2, out_m, out_index);
+#endif
+    default:
+      return select_near_scalar(xi, yi, zi, R2, bx, by, bz, bm, n, out_r2, out_m, out_index);
+  }
 }
 
 }  // namespace spinodal

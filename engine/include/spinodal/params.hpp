@@ -2,6 +2,7 @@
 #pragma once
 
 #include "spinodal/eos.hpp"
+#include "spinodal/select_path.hpp"
 
 namespace spinodal {
 
@@ -77,6 +78,9 @@ struct Params {
   // at N_ngb = 64 and 250 alike (benchmarks/README.md). Cells follow the mean density,
   // not h, so a wide vapour kernel does not coarsen the grid of the liquid.
   double cell_particles = 20.0;
+  // The form of the pair selection (select_path.hpp; speed only, every form gives the same
+  // bits): automatic takes the fastest measured on this CPU; the Simulation resolves it.
+  SelectPath select_path = SelectPath::automatic;
   PhysicsSwitches physics{};
   int threads = 0;  // 0: OpenMP default
 };

@@ -37,6 +37,7 @@ HOST_FIELDS = (
     "isa_source",
     "compiler",
     "flags",
+    "select",
 )
 
 
@@ -98,9 +99,23 @@ def build_isa(build_flags: str, cpu: tuple[str, int]) -> tuple[str, int]:
     return name, bits
 
 
+def select_calibration() -> dict[str, Any]:
+    """The pair selection's forms as the installed engine timed them at start-up (ns per
+    candidate, None where the CPU cannot run one) and the fastest, which runs take; an
+    engine without the choice reports its build's own form."""
+    from spinodal import _engine
+
+    if not hasattr(_engine, "select_calibration"):
+        return {"fastest": "compiled", "ns_per_candidate": {}}
+    cal = _engine.select_calibration()
+    ns = {k: (None if t is None else round(t, 3)) for k, t in cal["ns_per_candidate"].items()}
+    return {"fastest": cal["fastest"], "ns_per_candidate": ns}
+
+
 def host_fields(info: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The record's machine and build fields for the installed engine (or ``info``, a
     ``build_info()`` dictionary)."""
+    installed = info is None
     if info is None:
         from spinodal import _engine
 
@@ -127,4 +142,5 @@ def host_fields(info: Mapping[str, Any] | None = None) -> dict[str, Any]:
         "isa_source": source,
         "compiler": str(info.get("compiler", "unknown")),
         "flags": flags,
+        "select": select_calibration() if installed else info.get("select", {}),
     }
