@@ -37,11 +37,13 @@ set(SPINODAL_OPT_FLAGS -O3 -fno-math-errno -fno-trapping-math)
 if(SPINODAL_NATIVE)
   list(APPEND SPINODAL_OPT_FLAGS -march=native)
   # GCC keeps to 256-bit vectors on AVX-512 machines unless told otherwise; the pair
-  # loops are arithmetic-bound and gain from the full width.
+  # loops are arithmetic-bound and gain from the full width. SPINODAL_VECTOR_WIDTH=256
+  # builds the narrower loops, to compare the two on an AVX-512 CPU (docs/performance.md).
+  set(SPINODAL_VECTOR_WIDTH 512 CACHE STRING "Preferred vector width of the compiler's loops (256 or 512)")
   include(CheckCXXCompilerFlag)
-  check_cxx_compiler_flag(-mprefer-vector-width=512 SPINODAL_HAS_VECTOR_WIDTH_FLAG)
-  if(SPINODAL_HAS_VECTOR_WIDTH_FLAG)
-    list(APPEND SPINODAL_OPT_FLAGS -mprefer-vector-width=512)
+  check_cxx_compiler_flag(-mprefer-vector-width=${SPINODAL_VECTOR_WIDTH} SPINODAL_HAS_VECTOR_WIDTH_${SPINODAL_VECTOR_WIDTH})
+  if(SPINODAL_HAS_VECTOR_WIDTH_${SPINODAL_VECTOR_WIDTH})
+    list(APPEND SPINODAL_OPT_FLAGS -mprefer-vector-width=${SPINODAL_VECTOR_WIDTH})
   endif()
 endif()
 target_compile_options(spinodal_engine PRIVATE -Wall -Wextra -Wpedantic -Wshadow ${SPINODAL_OPT_FLAGS})

@@ -230,7 +230,7 @@ def bench(
         "dt_max": dt_max,
         "h_tolerance": float(params.h_tolerance),
         "cell_particles": float(params.cell_particles),
-        "select_path": sim.select_path,
+        "select_path": getattr(sim, "select_path", "compiled"),  # engines without the choice
         "initial_conditions": (
             "jittered lattice" if lattice else f"glass tiled {tile}³" if tile > 1 else "glass"
         ),
