@@ -7,6 +7,17 @@ foreach(name test_kernel test_eos test_brute_force test_cell_grid test_h_predict
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
 
+# The pair selection as a generic x86-64 build has it (SPINODAL_NATIVE=OFF): the vector
+# forms called out of line through their target attributes, the scalar form without FMA.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
+  add_executable(test_pair_select_generic test_pair_select.cpp
+                 ${PROJECT_SOURCE_DIR}/engine/src/select_path.cpp)
+  target_include_directories(test_pair_select_generic PRIVATE ${PROJECT_SOURCE_DIR}/engine/include)
+  target_compile_options(test_pair_select_generic PRIVATE -Wall -Wextra -Wpedantic -O3
+                         -fno-math-errno -fno-trapping-math -march=x86-64 -mtune=generic)
+  add_test(NAME test_pair_select_generic COMMAND test_pair_select_generic)
+endif()
+
 # One run across MPI ranks against the serial run, on 1, 2 and 3 ranks (oversubscribed:
 # CI machines may have fewer cores). Open MPI refuses root unless told. mpirun's session
 # directory ($TMPDIR/ompi.<pid>) goes to the build tree: a killed mpirun elsewhere leaves

@@ -64,6 +64,16 @@ void check_pairs(SelectPath path, const Buffer& b) {
   check::truth(rows > 50, "rows tested");
 }
 
+// The forms' r^2 agree to the bit where the build has FMA; without it the scalar form
+// does not fuse (pair_select.hpp), and the two agree to rounding.
+bool same_r2(double a, double b) {
+#ifdef __FP_FAST_FMA
+  return a == b;
+#else
+  return std::abs(a - b) <= 4e-16 * std::abs(b);
+#endif
+}
+
 void check_near(SelectPath path, const Buffer& b) {
   const std::size_t n = b.x.size();
   for (std::size_t i = 0; i < n; i += 13) {
@@ -80,8 +90,8 @@ void check_near(SelectPath path, const Buffer& b) {
       check::truth(got == want, "as many near candidates as the scalar form");
       bool same = got == want;
       for (std::size_t s = 0; same && s < got; ++s)
-        same = r2[s] == r2_want[s] && m[s] == m_want[s] && index[s] == index_want[s];
-      check::truth(same, "the same r^2 (bits), masses and places, in order");
+        same = same_r2(r2[s], r2_want[s]) && m[s] == m_want[s] && index[s] == index_want[s];
+      check::truth(same, "the same r^2 (bits where the build has FMA), masses and places");
       bool untouched = true;
       for (std::size_t s = len; s < len + 4; ++s) untouched &= index[s] == 0xDEADBEEF;
       check::truth(untouched, "nothing written beyond n entries");
