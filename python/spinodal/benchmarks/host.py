@@ -37,7 +37,6 @@ HOST_FIELDS = (
     "isa_source",
     "compiler",
     "flags",
-    "select",
 )
 
 
@@ -115,7 +114,6 @@ def select_calibration() -> dict[str, Any]:
 def host_fields(info: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The record's machine and build fields for the installed engine (or ``info``, a
     ``build_info()`` dictionary)."""
-    installed = info is None
     if info is None:
         from spinodal import _engine
 
@@ -142,5 +140,4 @@ def host_fields(info: Mapping[str, Any] | None = None) -> dict[str, Any]:
         "isa_source": source,
         "compiler": str(info.get("compiler", "unknown")),
         "flags": flags,
-        "select": select_calibration() if installed else info.get("select", {}),
     }

@@ -24,6 +24,7 @@ import numpy as np
 from spinodal import _engine
 from spinodal.benchmarks import ranks as mpi_job
 from spinodal.benchmarks.cases import Case, Result
+from spinodal.benchmarks.host import select_calibration
 from spinodal.benchmarks.states import (
     BENCH_T0,
     STATES,
@@ -231,6 +232,7 @@ def bench(
         "h_tolerance": float(params.h_tolerance),
         "cell_particles": float(params.cell_particles),
         "select_path": getattr(sim, "select_path", "compiled"),  # engines without the choice
+        "select_calibration": select_calibration(),
         "initial_conditions": (
             "jittered lattice" if lattice else f"glass tiled {tile}³" if tile > 1 else "glass"
         ),
