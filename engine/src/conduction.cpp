@@ -1,10 +1,10 @@
 #include "spinodal/conduction.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include "spinodal/slot_sums.hpp"
 
 namespace spinodal {
 
@@ -29,21 +29,24 @@ void ConductionStepper::rate(const Particles& p, const Params& params, const dou
   temperature_.resize(n);
   double* T = temperature_.data();
   const double* m = p.mass.data();
-  const int n_lists = static_cast<int>(pairs_.lists.size());
+  // One list per slot of the force pass that recorded them, swept into that slot's sums
+  // and added in slot order (slot_sums.hpp): the same bits for any number of threads.
+  const int slots = static_cast<int>(pairs_.lists.size());
   const bool repeats = pairs_.repeats;
+  if (slots == 0) {  // no pairs recorded
+    std::fill(dudt, dudt + n, 0.0);
+    return;
+  }
+  size_slot_sums(sums_, n, 1, slots);
+  double* const own[1] = {dudt};
 #pragma omp parallel
   {
-    const int n_threads = omp_get_num_threads(), t = omp_get_thread_num();
-#pragma omp single
-    sums_.resize(n * static_cast<std::size_t>(n_threads - 1));
-    // (The implicit barrier of single: the scratch is sized.)
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) T[i] = (u[i] + a * p.rho[i]) * inv_k_b;  // eq. 13
-    double* s = t == 0 ? dudt : sums_.data() + static_cast<std::size_t>(t - 1) * n;
-    std::fill(s, s + n, 0.0);
-    // Each thread sweeps the lists it recorded (any others too, should the team be smaller).
-    for (int list_index = t; list_index < n_lists; list_index += n_threads) {
-      const ConductionPairs::List& list = pairs_.lists[static_cast<std::size_t>(list_index)];
+#pragma omp for schedule(dynamic, 1)
+    for (int slot = 0; slot < slots; ++slot) {
+      double* s = slot_sum_array(own, sums_, n, 1, 0, slot);
+      const ConductionPairs::List& list = pairs_.lists[static_cast<std::size_t>(slot)];
       const std::uint32_t* pj = list.j.data();
       const float* pc = list.c.data();
       std::size_t begin = 0;
@@ -73,10 +76,10 @@ void ConductionStepper::rate(const Particles& p, const Params& params, const dou
         begin = end;
       }
     }
-#pragma omp barrier
+    // (The implicit barrier of the loop: every slot's sums are complete.)
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
-      for (int v = 1; v < n_threads; ++v) dudt[i] += sums_[static_cast<std::size_t>(v - 1) * n + i];
+      for (int v = 1; v < slots; ++v) dudt[i] += slot_sum_block(sums_, n, 1, 0, v)[i];
   }
 }
 

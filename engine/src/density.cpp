@@ -402,12 +402,12 @@ SolveCounts solve_particle(Particles& p, const CellGrid& grid, int c, std::size_
 }  // namespace
 
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
-                             bool velocity_gradient, const unsigned char* ghost) {
+                             int sum_slots, bool velocity_gradient, const unsigned char* ghost) {
   // First the sums at the present (predicted) h, pair-symmetric; then a Newton solve,
   // cell by cell, for the particles whose kernel does not yet hold N_ngb masses.
   std::vector<double>& drho_dh = p.scratch_inv_h;  // free until the force pass
   const GhostCells ghost_cells(grid, ghost);
-  density_at_present_h(p, grid, drho_dh, velocity_gradient, ghost_cells);
+  density_at_present_h(p, grid, drho_dh, velocity_gradient, ghost_cells, sum_slots);
   constexpr double k4pi3 = 4.0 * kPi / 3.0;
   long iterations = static_cast<long>(p.n), wide = 0;
   long too_wide = -1;  // a particle whose h would exceed the box

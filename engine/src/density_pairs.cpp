@@ -5,14 +5,14 @@
 
 #include "spinodal/kernel.hpp"
 #include "spinodal/pair_pass.hpp"
-#include "spinodal/thread_sums.hpp"
+#include "spinodal/slot_sums.hpp"
 
 namespace spinodal {
 
 namespace {
 
-// The density pass's kernel (pair_pass.hpp): besides the PairBuffer, the masses, 1/h and
-// (kVelocity) the velocities of the buffered particles, and the sums the pairs give them.
+// The density pass's kernel (pair_pass.hpp), one per slot: besides the PairBuffer, the masses, 1/h
+// and (kVelocity) the velocities of the buffered particles, and the sums the pairs give them.
 template <bool kVelocity>
 class DensityKernel {
  public:
@@ -132,13 +132,13 @@ class DensityKernel {
  private:
   const Particles& p_;
   const double* inv_h_;
-  double* out_[6] = {};  // the thread's sums: rho, drho/dh, div v, curl v (x, y, z)
+  double* out_[6] = {};  // the slot's sums: rho, drho/dh, div v, curl v (x, y, z)
   std::vector<double> m_, inv_hb_, vx_, vy_, vz_;
   std::vector<double> rho_, drho_dh_, div_, curl_x_, curl_y_, curl_z_;
   std::vector<double> row_w_, row_dh_, row_div_, row_cx_, row_cy_, row_cz_;
 };
 
-// The pass (pair_pass.hpp): two sums per particle for every thread after the first, six
+// The pass (pair_pass.hpp): two sums per particle for every slot after the first, six
 // with the velocity gradient. The curl components are summed in vectors of their own,
 // folded into |curl v| at the end.
 template <bool kVelocity>
@@ -161,25 +161,25 @@ class DensityPass {
     }
   }
 
-  void prepare(int n_threads) {
-    n_threads_ = n_threads;
-    size_thread_sums(p_.scratch_thread_sums, p_.n, kSums, n_threads);
+  void prepare(int slots) {
+    slots_ = slots;
+    size_slot_sums(p_.scratch_slot_sums, p_.n, kSums, slots);
   }
 
-  DensityKernel<kVelocity> kernel(int t) {
+  DensityKernel<kVelocity> kernel(int s) {
     double* const own[6] = {p_.rho.data(),    drho_dh_.data(), p_.div_v.data(),
                             p_.curl_v.data(), curl_y_.data(),  curl_z_.data()};
     double* sums[6] = {};
     for (int k = 0; k < kSums; ++k)
-      sums[k] = thread_sum_array(own, p_.scratch_thread_sums, p_.n, kSums, k, t);
+      sums[k] = slot_sum_array(own, p_.scratch_slot_sums, p_.n, kSums, k, s);
     return {p_, p_.scratch_pf.data(), sums};
   }
 
   void finish(std::size_t i) {
     const std::size_t n = p_.n;
     const double* inv_h = p_.scratch_pf.data();
-    for (int u = 1; u < n_threads_; ++u) {
-      const double* s = thread_sum_block(p_.scratch_thread_sums, n, kSums, 0, u);
+    for (int u = 1; u < slots_; ++u) {
+      const double* s = slot_sum_block(p_.scratch_slot_sums, n, kSums, 0, u);
       p_.rho[i] += s[i];
       drho_dh_[i] += s[n + i];
       if constexpr (kVelocity) {
@@ -206,19 +206,19 @@ class DensityPass {
   Particles& p_;
   std::vector<double>& drho_dh_;
   std::vector<double> curl_y_, curl_z_;
-  int n_threads_ = 1;
+  int slots_ = 1;
 };
 
 }  // namespace
 
 void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
-                          bool velocity_gradient, const GhostCells& ghost_cells) {
+                          bool velocity_gradient, const GhostCells& ghost_cells, int slots) {
   if (velocity_gradient) {
     DensityPass<true> pass(p, drho_dh);
-    run_pair_pass(p, grid, ghost_cells, pass);
+    run_pair_pass(p, grid, ghost_cells, slots, pass);
   } else {
     DensityPass<false> pass(p, drho_dh);
-    run_pair_pass(p, grid, ghost_cells, pass);
+    run_pair_pass(p, grid, ghost_cells, slots, pass);
   }
 }
 

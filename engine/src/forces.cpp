@@ -8,23 +8,22 @@
 #include "spinodal/kernel.hpp"
 #include "spinodal/pair_pass.hpp"
 #include "spinodal/pair_physics.hpp"
-#include "spinodal/thread_sums.hpp"
+#include "spinodal/slot_sums.hpp"
 
 namespace spinodal {
 
 namespace {
 
-// Where one thread adds its sums: the particle arrays for thread 0, scratch for the
-// others (summed into the particle arrays at the end of the pass).
+// Where one slot adds its sums: the particle arrays for slot 0, scratch for the others
+// (summed into the particle arrays, in slot order, at the end of the pass).
 struct ForceSums {
   double *ax, *ay, *az, *dudt, *div, *vsig;
 };
 
-// The force pass's kernel (pair_pass.hpp). Its buffer holds, besides the PairBuffer, every
-// field the pair physics reads of j; the a*, dudt, div and vsig arrays collect what the
-// pairs give to the buffered particles.
-// kRecord: store every pair's conduction coefficient for the RKL2 stages
-// (conduction_pairs.hpp) instead of adding conduction to du/dt.
+// The force pass's kernel (pair_pass.hpp), one per slot. Its buffer holds, besides the PairBuffer,
+// every field the pair physics reads of j; the a*, dudt, div and vsig arrays collect what the pairs
+// give to the buffered particles. kRecord: store every pair's conduction coefficient for the RKL2
+// stages (conduction_pairs.hpp) instead of adding conduction to du/dt.
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 class ForceKernel {
  public:
@@ -215,7 +214,7 @@ class ForceKernel {
   std::vector<double> cond_;  // conduction coefficients of one row (RKL2)
 };
 
-// The force pass (pair_pass.hpp): six sums per particle for every thread after the first.
+// The force pass (pair_pass.hpp): six sums per particle for every slot after the first.
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 class ForcePass {
  public:
@@ -234,24 +233,24 @@ class ForcePass {
     }
   }
 
-  void prepare(int n_threads) {
-    n_threads_ = n_threads;
-    size_thread_sums(p_.scratch_thread_sums, p_.n, 6, n_threads);
+  void prepare(int slots) {
+    slots_ = slots;
+    size_slot_sums(p_.scratch_slot_sums, p_.n, 6, slots);
     if constexpr (kRecord) {
-      record_->lists.resize(static_cast<std::size_t>(n_threads));
+      record_->lists.resize(static_cast<std::size_t>(slots));
       const auto& L = grid_.box();
       record_->repeats = 2.0 * grid_.global_hmax() > std::min({L[0], L[1], L[2]});
     }
   }
 
-  ForceKernel<kMomentum, kViscosity, kConduction, kRecord> kernel(int t) {
+  ForceKernel<kMomentum, kViscosity, kConduction, kRecord> kernel(int s) {
     double* const own[6] = {p_.acc.x(),     p_.acc.y(),        p_.acc.z(),
                             p_.dudt.data(), p_.drho_dt.data(), p_.vsig.data()};
     double* a[6];
-    for (int k = 0; k < 6; ++k) a[k] = thread_sum_array(own, p_.scratch_thread_sums, p_.n, 6, k, t);
+    for (int k = 0; k < 6; ++k) a[k] = slot_sum_array(own, p_.scratch_slot_sums, p_.n, 6, k, s);
     ConductionPairs::List* own_record = nullptr;
     if constexpr (kRecord) {
-      own_record = &record_->lists[static_cast<std::size_t>(t)];
+      own_record = &record_->lists[static_cast<std::size_t>(s)];
       own_record->clear();
     }
     return {p_,
@@ -264,8 +263,8 @@ class ForcePass {
 
   void finish(std::size_t i) {
     const std::size_t n = p_.n;
-    for (int u = 1; u < n_threads_; ++u) {
-      const double* s = thread_sum_block(p_.scratch_thread_sums, n, 6, 0, u);
+    for (int u = 1; u < slots_; ++u) {
+      const double* s = slot_sum_block(p_.scratch_slot_sums, n, 6, 0, u);
       p_.acc.x()[i] += s[i];
       p_.acc.y()[i] += s[n + i];
       p_.acc.z()[i] += s[2 * n + i];
@@ -283,14 +282,14 @@ class ForcePass {
   const CellGrid& grid_;
   const Params& params_;
   ConductionPairs* record_;
-  int n_threads_ = 1;
+  int slots_ = 1;
 };
 
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 void force_loop(Particles& p, const CellGrid& grid, const Params& params, ConductionPairs* record,
                 const GhostCells& ghost_cells) {
   ForcePass<kMomentum, kViscosity, kConduction, kRecord> pass(p, grid, params, record);
-  run_pair_pass(p, grid, ghost_cells, pass);
+  run_pair_pass(p, grid, ghost_cells, params.sum_slots, pass);
 }
 
 }  // namespace

@@ -79,6 +79,8 @@ void check_params(const Params& p, const std::array<double, 3>& box, std::size_t
   if (p.thermostat == ThermostatKind::timescale && !(p.tau > 0.0))
     fail("tau must be > 0 for the time-scale thermostat");
   if (p.threads < 0) fail("threads must be >= 0");
+  if (p.sum_slots < 1 || p.sum_slots > kMaxSumSlots)
+    fail("sum_slots must be in [1, " + std::to_string(kMaxSumSlots) + "]");
   if (!(p.h_tolerance > 0.0 && p.h_tolerance < 0.1)) fail("h_tolerance must be in (0, 0.1)");
   if (!(p.cell_particles > 0.0)) fail("cell_particles must be > 0");
   if (p.conduction_max_stages < 2) fail("conduction_max_stages must be >= 2");
@@ -212,7 +214,7 @@ DensityStats Simulation::neighbours_and_density(bool velocity_gradient) {
     d.before_density(p_);
     cpu0 = cpu_seconds();
     const DensityStats s = compute_density(p_, grid_, params_.n_ngb, params_.h_tolerance,
-                                           velocity_gradient, d.ghost_flags());
+                                           params_.sum_slots, velocity_gradient, d.ghost_flags());
     timers_.compute_cpu += cpu_seconds() - cpu0;
     watch.lap(timers_.density);
     if (d.density_complete(p_)) return s;

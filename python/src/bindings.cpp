@@ -186,7 +186,8 @@ void bind_params(py::module_& m) {
       .def_property(
           "conduction", [](const Params& p) { return p.physics.conduction; },
           [](Params& p, bool v) { p.physics.conduction = v; })
-      .def_readwrite("threads", &Params::threads);
+      .def_readwrite("threads", &Params::threads)
+      .def_readwrite("sum_slots", &Params::sum_slots);
 }
 
 // Construction and the advances in chunks (the GIL released).

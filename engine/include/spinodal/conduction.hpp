@@ -74,7 +74,7 @@ class ConductionStepper {
 
  private:
   ConductionPairs pairs_;
-  std::vector<double> temperature_, sums_;              // T of a stage; per-thread sums
+  std::vector<double> temperature_, sums_;              // T of a stage; the slots' sums
   std::vector<double> y0_, y_prev_, y_prev2_, l0_, l_;  // RKL2 stages
 };
 

@@ -9,8 +9,9 @@
 // pair_physics.hpp's conduction_term). c is stored in single precision: it is a fixed
 // coefficient (relative error 6e-8, far below the SPH operator's percent-level error),
 // the temperatures and sums stay double, and the same c serves both sides of a pair, so
-// sum m u is conserved to double round-off. One list per thread (its cells of the static
-// schedule), so that recording and sweeping need no atomics.
+// sum m u is conserved to double round-off. One list per slot of the force pass (its
+// cells, in order: slot_sums.hpp), so that recording and sweeping need no atomics and
+// the sweep sums in the same order for any number of threads.
 #pragma once
 
 #include <cstddef>

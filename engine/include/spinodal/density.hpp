@@ -32,8 +32,10 @@ struct DensityStats {
 // candidates, for the particles it moves.
 // `ghost` (optional, one flag per particle): copies of other ranks' particles (mpi/halo.hpp),
 // which enter the sums of the others but whose own h and density come from their owner.
+// The pair sums in `sum_slots` slots (slot_sums.hpp).
 DensityStats compute_density(Particles& p, const CellGrid& grid, int n_ngb, double h_tolerance,
-                             bool velocity_gradient = false, const unsigned char* ghost = nullptr);
+                             int sum_slots, bool velocity_gradient = false,
+                             const unsigned char* ghost = nullptr);
 
 // The h of the next step from the continuity equation at fixed N_ngb m_i, h^3 rho = const:
 // ln h changes by -1/3 of the change of ln rho over the step dt. g = (drho/dt)/rho now.

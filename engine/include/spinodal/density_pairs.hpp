@@ -35,8 +35,9 @@ inline KernelSums kernel_sums(double q) {
 }
 
 // Writes p.rho and drho_dh (n values); with velocity_gradient also p.div_v and p.curl_v
-// (balsara.hpp), in the same pass. Uses p.scratch_pf for 1/h and p.scratch_thread_sums.
+// (balsara.hpp), in the same pass, its sums in `slots` slots (slot_sums.hpp). Uses
+// p.scratch_pf for 1/h and p.scratch_slot_sums.
 void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
-                          bool velocity_gradient, const GhostCells& ghost_cells);
+                          bool velocity_gradient, const GhostCells& ghost_cells, int slots);
 
 }  // namespace spinodal

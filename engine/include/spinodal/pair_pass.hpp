@@ -8,11 +8,12 @@
 // buffers, the cell's own particles first and in order. Each particle i of the cell is
 // then paired with the buffered particles after it that lie within max(h_i, h_j)
 // (pair_select.hpp), so every pair is visited once and gives to both sides. What the
-// pairs give to the buffered particles is added to the thread's sums when the cell is
-// done. Cells go to the threads in static round-robin chunks: each thread's sums, and so
-// the result, are the same bits on every run with the same number of threads.
+// pairs give to the buffered particles is added to the slot's sums when the cell is
+// done. Cells go to a fixed number of slots in round-robin chunks, each slot run by one
+// thread at a time and summed in slot order at the end (slot_sums.hpp): the result is
+// the same bits for any number of threads.
 //
-// A kernel has, for one thread:
+// A kernel has, for one slot:
 //   void start(const PairBuffer& b)    the cell's PairBuffer (below) is complete: copy the
 //                                      fields the pair physics reads of the b.size()
 //                                      particles b.index, zero their sums and size the row
@@ -20,11 +21,11 @@
 //   void row(std::size_t i, std::size_t li, const PairBuffer& b, std::size_t n_sel)
 //                                      the pairs of particle i (at place li of the buffer)
 //                                      with the places b.sel[0..n_sel)
-//   void flush(const PairBuffer& b)    the buffer's sums into the thread's sums
+//   void flush(const PairBuffer& b)    the buffer's sums into the slot's sums
 // and a pass has:
-//   void prepare(int n_threads)        once, before any cell, on one thread
-//   Kernel kernel(int thread)          each thread's kernel
-//   void finish(std::size_t i)         every particle, once every thread's sums are done
+//   void prepare(int slots)            once, before any cell, on one thread
+//   Kernel kernel(int slot)            each slot's kernel, made by the thread that runs it
+//   void finish(std::size_t i)         every particle, once every slot's sums are done
 #pragma once
 
 #include <omp.h>
@@ -37,6 +38,7 @@
 #include "spinodal/mpi/ghost_cells.hpp"
 #include "spinodal/pair_select.hpp"
 #include "spinodal/particles.hpp"
+#include "spinodal/slot_sums.hpp"
 
 namespace spinodal {
 
@@ -81,24 +83,27 @@ void cell_pairs(const Particles& p, const CellGrid& grid, int c,
 
 template <class Pass>
 void run_pair_pass(const Particles& p, const CellGrid& grid, const GhostCells& ghost_cells,
-                   Pass& pass) {
+                   int slots, Pass& pass) {
   const int n_cells = grid.n_cells();
   const std::size_t n = p.n;
 #pragma omp parallel
   {
 #pragma omp single
-    pass.prepare(omp_get_num_threads());
-    auto kernel = pass.kernel(omp_get_thread_num());
+    pass.prepare(slots);
+    // (The implicit barrier of single: the slots' scratch is sized.)
     std::vector<NeighbourCell> cells;
     PairBuffer b;
-#pragma omp for schedule(static, 4)
-    for (int c = 0; c < n_cells; ++c) {
-      if (grid.cell_begin(c) == grid.cell_end(c)) continue;
-      grid.pair_cells(c, cells);
-      if (!ghost_cells.needed(c, cells)) continue;
-      cell_pairs(p, grid, c, cells, ghost_cells, b, kernel);
+#pragma omp for schedule(dynamic, 1)
+    for (int s = 0; s < slots; ++s) {
+      auto kernel = pass.kernel(s);
+      for_each_slot_cell(n_cells, slots, s, [&](int c) {
+        if (grid.cell_begin(c) == grid.cell_end(c)) return;
+        grid.pair_cells(c, cells);
+        if (!ghost_cells.needed(c, cells)) return;
+        cell_pairs(p, grid, c, cells, ghost_cells, b, kernel);
+      });
     }
-    // (The implicit barrier of the loop: every thread's sums are complete.)
+    // (The implicit barrier of the loop: every slot's sums are complete.)
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) pass.finish(i);
   }

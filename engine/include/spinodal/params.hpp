@@ -79,6 +79,11 @@ struct Params {
   double cell_particles = 20.0;
   PhysicsSwitches physics{};
   int threads = 0;  // 0: OpenMP default
+  // Slots of the pair sums (slot_sums.hpp): a run gives the same bits for any number of
+  // threads at one value of this, and its pair passes keep at most this many threads busy.
+  int sum_slots = 4;
 };
+
+constexpr int kMaxSumSlots = 256;
 
 }  // namespace spinodal

@@ -72,8 +72,8 @@ enum FieldFlag : unsigned {
     "(drho/dt)/rho of the step before, for the second-order h prediction (density.hpp)")         \
   X(Scalars, scratch_pf, scratch, kOnDemand, 0.0, "f P / rho^2 of the force pass")               \
   X(Scalars, scratch_inv_h, scratch, kOnDemand, 0.0, "1/h of the force pass, drho/dh before it") \
-  X(Scalars, scratch_thread_sums, scratch, kOnDemand, 0.0,                                       \
-    "the pair sums of every thread after the first (thread_sums.hpp)")
+  X(Scalars, scratch_slot_sums, scratch, kOnDemand, 0.0,                                         \
+    "the pair sums of every slot after the first (slot_sums.hpp)")
 
 struct FieldInfo {
   const char* name;

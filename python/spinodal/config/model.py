@@ -329,6 +329,16 @@ class RunConfig(_Section):
         default_factory=CheckpointConfig, description="checkpoints"
     )
     threads: int = Field(0, ge=0, description="OpenMP threads; 0 uses every available core")
+    sum_slots: int = Field(
+        4,
+        ge=1,
+        le=256,
+        description=(
+            "slots of the engine's pair sums: a run gives the same bits for any number of "
+            "threads at one value of this; its pair passes keep at most this many threads "
+            "busy (docs/performance.md)"
+        ),
+    )
 
     @model_validator(mode="before")
     @classmethod

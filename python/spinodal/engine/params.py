@@ -68,6 +68,7 @@ def make_params(config: RunConfig) -> _engine.Params:
     p.viscosity = config.physics.viscosity
     p.conduction = config.physics.conduction
     p.threads = config.threads
+    p.sum_slots = config.sum_slots
     return p
 
 
