@@ -148,6 +148,24 @@ def test_mpi_run_writes_the_serial_run_file(
     assert diffs[worst] < 1e-10, diffs
 
 
+def test_mpi_run_is_the_same_bits_on_1_and_2_threads_per_rank(
+    glass_file: Path, tmp_path: Path
+) -> None:
+    """On a fixed number of ranks the threads per rank change no bit of the run file
+    (every rank sums its pairs in slots; docs/mpi.md, bits across ranks)."""
+    files = []
+    for threads in (1, 2):
+        d = tmp_path / f"threads{threads}"
+        d.mkdir()
+        cfg = _config(d, threads=threads, conduction={"integrator": "rkl2", "kappa0": 2.0})
+        _run(2, cfg, glass_file, d / "run.nc")
+        files.append(xr.load_dataset(d / "run.nc"))
+    a, b = files
+    assert int(b.attrs["threads"]) == 2 and int(b.attrs["ranks"]) == 2
+    same = [k for k in a.variables if a[k].values.tobytes() == b[k].values.tobytes()]
+    assert sorted(set(a.variables) - set(same)) == ["wall_time"]
+
+
 def test_mpi_quench_to_t1_agrees_within_the_glass_seed_spread(
     glass_file: Path, tmp_path: Path
 ) -> None:
