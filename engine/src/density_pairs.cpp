@@ -11,13 +11,15 @@ namespace spinodal {
 
 namespace {
 
-// The density pass's kernel (pair_pass.hpp), one per slot: besides the PairBuffer, the masses, 1/h
-// and (kVelocity) the velocities of the buffered particles, and the sums the pairs give them.
+// The density pass's kernel (pair_pass.hpp), one per thread: besides the PairBuffer, the masses,
+// 1/h and (kVelocity) the velocities of the buffered particles, the sums the pairs give them,
+// and where it adds them (its present slot's arrays).
 template <bool kVelocity>
 class DensityKernel {
  public:
-  DensityKernel(const Particles& p, const double* inv_h, double* const* sums)
-      : p_(p), inv_h_(inv_h) {
+  DensityKernel(const Particles& p, const double* inv_h) : p_(p), inv_h_(inv_h) {}
+
+  void aim(double* const* sums) {
     for (int k = 0; k < 6; ++k) out_[k] = sums[k];
   }
 
@@ -166,13 +168,15 @@ class DensityPass {
     size_slot_sums(p_.scratch_slot_sums, p_.n, kSums, slots);
   }
 
-  DensityKernel<kVelocity> kernel(int s) {
+  DensityKernel<kVelocity> kernel() { return {p_, p_.scratch_pf.data()}; }
+
+  void aim(DensityKernel<kVelocity>& kernel, int s) {
     double* const own[6] = {p_.rho.data(),    drho_dh_.data(), p_.div_v.data(),
                             p_.curl_v.data(), curl_y_.data(),  curl_z_.data()};
     double* sums[6] = {};
     for (int k = 0; k < kSums; ++k)
       sums[k] = slot_sum_array(own, p_.scratch_slot_sums, p_.n, kSums, k, s);
-    return {p_, p_.scratch_pf.data(), sums};
+    kernel.aim(sums);
   }
 
   void finish(std::size_t i) {

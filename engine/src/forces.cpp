@@ -20,16 +20,21 @@ struct ForceSums {
   double *ax, *ay, *az, *dudt, *div, *vsig;
 };
 
-// The force pass's kernel (pair_pass.hpp), one per slot. Its buffer holds, besides the PairBuffer,
-// every field the pair physics reads of j; the a*, dudt, div and vsig arrays collect what the pairs
-// give to the buffered particles. kRecord: store every pair's conduction coefficient for the RKL2
-// stages (conduction_pairs.hpp) instead of adding conduction to du/dt.
+// The force pass's kernel (pair_pass.hpp), one per thread, aimed at one slot's sums (and
+// record) at a time. Its buffer holds, besides the PairBuffer, every field the pair physics
+// reads of j; the a*, dudt, div and vsig arrays collect what the pairs give to the buffered
+// particles. kRecord: store every pair's conduction coefficient for the RKL2 stages
+// (conduction_pairs.hpp) instead of adding conduction to du/dt.
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 class ForceKernel {
  public:
-  ForceKernel(const Particles& p, const Params& params, const double* pf, const double* inv_h,
-              ForceSums out, ConductionPairs::List* record)
-      : p_(p), params_(params), pf_(pf), inv_h_(inv_h), out_(out), record_(record) {}
+  ForceKernel(const Particles& p, const Params& params, const double* pf, const double* inv_h)
+      : p_(p), params_(params), pf_(pf), inv_h_(inv_h) {}
+
+  void aim(ForceSums out, ConductionPairs::List* record) {
+    out_ = out;
+    record_ = record;
+  }
 
   void start(const PairBuffer& b) {
     const std::size_t nb = b.size();
@@ -204,8 +209,8 @@ class ForceKernel {
   const Particles& p_;
   const Params& params_;
   const double *pf_, *inv_h_;
-  ForceSums out_;
-  ConductionPairs::List* record_;
+  ForceSums out_{};
+  ConductionPairs::List* record_ = nullptr;
   std::vector<std::uint32_t> index32_;  // the buffer's particle indices, for the RKL2 record
   std::vector<double> vx_, vy_, vz_, m_, inv_hb_, rho_, inv_rho_, pfb_, c_, c_visc_, balsara_, T_;
   std::vector<double> ax_, ay_, az_, dudt_, div_, vsig_;
@@ -243,7 +248,11 @@ class ForcePass {
     }
   }
 
-  ForceKernel<kMomentum, kViscosity, kConduction, kRecord> kernel(int s) {
+  using Kernel = ForceKernel<kMomentum, kViscosity, kConduction, kRecord>;
+
+  Kernel kernel() { return {p_, params_, p_.scratch_pf.data(), p_.scratch_inv_h.data()}; }
+
+  void aim(Kernel& kernel, int s) {
     double* const own[6] = {p_.acc.x(),     p_.acc.y(),        p_.acc.z(),
                             p_.dudt.data(), p_.drho_dt.data(), p_.vsig.data()};
     double* a[6];
@@ -253,12 +262,7 @@ class ForcePass {
       own_record = &record_->lists[static_cast<std::size_t>(s)];
       own_record->clear();
     }
-    return {p_,
-            params_,
-            p_.scratch_pf.data(),
-            p_.scratch_inv_h.data(),
-            ForceSums{a[0], a[1], a[2], a[3], a[4], a[5]},
-            own_record};
+    kernel.aim(ForceSums{a[0], a[1], a[2], a[3], a[4], a[5]}, own_record);
   }
 
   void finish(std::size_t i) {

@@ -13,7 +13,7 @@
 // thread at a time and summed in slot order at the end (slot_sums.hpp): the result is
 // the same bits for any number of threads.
 //
-// A kernel has, for one slot:
+// A kernel has, for one thread (pointed at one slot's sums at a time):
 //   void start(const PairBuffer& b)    the cell's PairBuffer (below) is complete: copy the
 //                                      fields the pair physics reads of the b.size()
 //                                      particles b.index, zero their sums and size the row
@@ -24,12 +24,18 @@
 //   void flush(const PairBuffer& b)    the buffer's sums into the slot's sums
 // and a pass has:
 //   void prepare(int slots)            once, before any cell, on one thread
-//   Kernel kernel(int slot)            each slot's kernel, made by the thread that runs it
+//   Kernel kernel()                    each thread's kernel (its buffers, no sums yet)
+//   void aim(Kernel& k, int slot)      zero slot's sums and point k at them
 //   void finish(std::size_t i)         every particle, once every slot's sums are done
+// One kernel per thread, aimed at each of its slots in turn, and the slot's cells in a
+// plain loop: made per slot, or with the cells visited through a callback, the kernel's
+// pointers no longer fit the registers of the pair loops (GCC 12 spilled them, 11 % more
+// instructions in the pair passes).
 #pragma once
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -93,15 +99,20 @@ void run_pair_pass(const Particles& p, const CellGrid& grid, const GhostCells& g
     // (The implicit barrier of single: the slots' scratch is sized.)
     std::vector<NeighbourCell> cells;
     PairBuffer b;
+    auto kernel = pass.kernel();
 #pragma omp for schedule(dynamic, 1)
     for (int s = 0; s < slots; ++s) {
-      auto kernel = pass.kernel(s);
-      for_each_slot_cell(n_cells, slots, s, [&](int c) {
-        if (grid.cell_begin(c) == grid.cell_end(c)) return;
-        grid.pair_cells(c, cells);
-        if (!ghost_cells.needed(c, cells)) return;
-        cell_pairs(p, grid, c, cells, ghost_cells, b, kernel);
-      });
+      pass.aim(kernel, s);
+      // Slot s's cells: the chunks of kSlotChunk cells s, s + slots, ... (slot_sums.hpp).
+      for (int first = s * kSlotChunk; first < n_cells; first += slots * kSlotChunk) {
+        const int last = std::min(n_cells, first + kSlotChunk);
+        for (int c = first; c < last; ++c) {
+          if (grid.cell_begin(c) == grid.cell_end(c)) continue;
+          grid.pair_cells(c, cells);
+          if (!ghost_cells.needed(c, cells)) continue;
+          cell_pairs(p, grid, c, cells, ghost_cells, b, kernel);
+        }
+      }
     }
     // (The implicit barrier of the loop: every slot's sums are complete.)
 #pragma omp for schedule(static)

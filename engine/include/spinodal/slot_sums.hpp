@@ -24,15 +24,6 @@ namespace spinodal {
 // dilute regions.
 constexpr int kSlotChunk = 4;
 
-// The cells [begin, end) of the chunks of slot s, in order: visit(c) for each.
-template <class Visit>
-void for_each_slot_cell(int n_cells, int slots, int s, Visit&& visit) {
-  for (int first = s * kSlotChunk; first < n_cells; first += slots * kSlotChunk) {
-    const int last = std::min(n_cells, first + kSlotChunk);
-    for (int c = first; c < last; ++c) visit(c);
-  }
-}
-
 // The k-th of `count` sum arrays of slot s (n values, zeroed): own[k] for slot 0, else
 // block (s - 1) of `scratch`, which must hold count * n * (slots - 1) values.
 inline double* slot_sum_array(double* const* own, std::vector<double>& scratch, std::size_t n,
