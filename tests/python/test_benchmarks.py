@@ -106,11 +106,13 @@ def test_step_options_are_checked_before_any_work(work: Path) -> None:
     assert "ranks" in refused(work, "--ranks", "0")
 
 
-def test_h_tolerance_and_cell_size_reach_the_engine(work: Path) -> None:
+def test_h_tolerance_cell_size_and_slots_reach_the_engine(work: Path) -> None:
     r = bench(
-        work, "--n", N, "--ngb", NGB, "--steps", 2, "--h-tolerance", 0.02, "--cell-particles", 40
+        work,
+        *("--n", N, "--ngb", NGB, "--steps", 2, "--h-tolerance", 0.02),
+        *("--cell-particles", 40, "--sum-slots", 3),
     )
-    assert r["h_tolerance"] == 0.02 and r["cell_particles"] == 40.0
+    assert r["h_tolerance"] == 0.02 and r["cell_particles"] == 40.0 and r["sum_slots"] == 3
     # A tolerance of 2 % of N_ngb is met by the prediction everywhere: no Newton solve.
     assert r["density_evaluations_per_particle_step"] == 1.0
 

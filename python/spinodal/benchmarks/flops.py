@@ -61,7 +61,8 @@ from spinodal.benchmarks.states import BENCH_T0, bench_initial_conditions
 from spinodal.benchmarks.step import step_params
 from spinodal.engine.state import by_id
 ic = bench_initial_conditions(spec["n"], spec["ngb"], spec["seed"], 1, False, 1, spec["state"])
-params = step_params(spec["ngb"], 1, spec["physics"], spec["dt_max"], spec["conduction"])
+params = step_params(spec["ngb"], 1, spec["physics"], spec["dt_max"], spec["conduction"],
+                     sum_slots=spec["sum_slots"])
 sim = _engine.Simulation(ic.pos, ic.vel, ic.mass, ic.u, ic.box, params)
 if spec["state"] == "glass":
     sim.set_temperature(BENCH_T0)
@@ -242,6 +243,7 @@ def step_times(engine: Engine, spec: dict[str, Any], repeats: int, steps: int) -
         *("--steps", str(steps), "--state", spec["state"], "--seed", str(spec["seed"])),
         *("--physics", spec["physics"], "--conduction", spec["conduction"]),
         *("--dt-max", repr(spec["dt_max"])),
+        *(("--sum-slots", str(spec["sum_slots"])) if spec["sum_slots"] is not None else ()),
     ]
     return [run_case(engine, argv)["split_us_per_particle_step_wall"] for _ in range(repeats)]
 
@@ -322,6 +324,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--dt-max", type=float, default=5e-3, help="largest step (5e-3)")
     parser.add_argument(
+        "--sum-slots", type=int, default=None, help="slots of the pair sums (engine default)"
+    )
+    parser.add_argument(
         "--engine", default=INSTALLED, help="the engine counted and timed (default installed)"
     )
     parser.add_argument(
@@ -377,6 +382,7 @@ def run(args: argparse.Namespace) -> Result:
         "physics": args.physics,
         "conduction": args.conduction,
         "dt_max": args.dt_max,
+        "sum_slots": args.sum_slots,
     }
     # The particles are made (and cached) here, not under callgrind.
     bench_initial_conditions(args.n, args.ngb, args.seed, 1, False, 1, args.state)
@@ -391,7 +397,7 @@ def run(args: argparse.Namespace) -> Result:
     return {
         "N": counted["per"] // args.steps,
         "N_ngb": args.ngb,
-        **{k: spec[k] for k in ("state", "steps", "physics", "conduction")},
+        **{k: spec[k] for k in ("state", "steps", "physics", "conduction", "sum_slots")},
         "counted_with": "valgrind --tool=callgrind --dump-instr=yes, objdump -d",
         "cpu_model": cpu_model(),
         "isa_counted": isa,
@@ -420,7 +426,7 @@ CASE = Case(
     help="flops per particle-step of each pass, counted with callgrind; fraction of peak",
     add_arguments=add_arguments,
     run=run,
-    params=("N", "N_ngb", "state", "steps", "physics", "conduction", "timed_runs"),
+    params=("N", "N_ngb", "state", "steps", "physics", "conduction", "sum_slots", "timed_runs"),
     columns=(
         "flops_per_particle_step",
         "interacting_pairs_per_particle",

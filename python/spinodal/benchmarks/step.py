@@ -63,6 +63,7 @@ PARAMS = (
     "dt_max",
     "h_tolerance",
     "cell_particles",
+    "sum_slots",
     "initial_conditions",
 )
 
@@ -112,6 +113,7 @@ def step_params(
     conduction: str,
     h_tolerance: float | None = None,
     cell_particles: float | None = None,
+    sum_slots: int | None = None,
 ) -> _engine.Params:
     """The benchmark's engine parameters for ``physics`` (PHYSICS_CHOICES)."""
     choice = PHYSICS_CHOICES[physics]
@@ -130,6 +132,12 @@ def step_params(
         if not cell_particles > 0:
             raise ValueError(f"cell_particles: must be > 0 (got {cell_particles})")
         params.cell_particles = cell_particles
+    if sum_slots is not None:
+        if not hasattr(params, "sum_slots"):
+            raise ValueError("sum_slots: this engine sums its pairs per thread, not in slots")
+        if sum_slots < 1:
+            raise ValueError(f"sum_slots: must be >= 1 (got {sum_slots})")
+        params.sum_slots = sum_slots
     return params
 
 
@@ -175,6 +183,7 @@ def bench(
     ranks: int = 1,
     h_tolerance: float | None = None,
     cell_particles: float | None = None,
+    sum_slots: int | None = None,
 ) -> Result | None:
     """Measure the engine; returns the JSON-ready result.
 
@@ -185,7 +194,9 @@ def bench(
     check_options(n, n_ngb, threads, steps, physics, tile, state, dt_max, conduction)
     if ranks > 1 and mpi.world_size() != ranks:
         raise ValueError(f"ranks: {ranks} needs an MPI job of that size (spinodal bench --ranks)")
-    params = step_params(n_ngb, threads, physics, dt_max, conduction, h_tolerance, cell_particles)
+    params = step_params(
+        n_ngb, threads, physics, dt_max, conduction, h_tolerance, cell_particles, sum_slots
+    )
     if ic is None:
         ic = bench_initial_conditions(n, n_ngb, seed, threads, lattice, tile, state)
     rss_before = _peak_rss_bytes()
@@ -223,6 +234,8 @@ def bench(
         "dt_max": dt_max,
         "h_tolerance": float(params.h_tolerance),
         "cell_particles": float(params.cell_particles),
+        # None: an engine that sums per thread (before the slots).
+        "sum_slots": getattr(params, "sum_slots", None),
         "initial_conditions": (
             "jittered lattice" if lattice else f"glass tiled {tile}³" if tile > 1 else "glass"
         ),
@@ -307,6 +320,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="particles per cell of the neighbour grid (engine default)",
     )
+    parser.add_argument(
+        "--sum-slots", type=int, default=None, help="slots of the pair sums (engine default)"
+    )
 
 
 def argv_of(args: argparse.Namespace) -> list[str]:
@@ -323,6 +339,8 @@ def argv_of(args: argparse.Namespace) -> list[str]:
         words += ["--h-tolerance", repr(args.h_tolerance)]
     if args.cell_particles is not None:
         words += ["--cell-particles", repr(args.cell_particles)]
+    if args.sum_slots is not None:
+        words += ["--sum-slots", str(args.sum_slots)]
     return words
 
 
@@ -361,6 +379,7 @@ def run(args: argparse.Namespace) -> Result | None:
         ranks=args.ranks,
         h_tolerance=args.h_tolerance,
         cell_particles=args.cell_particles,
+        sum_slots=args.sum_slots,
     )
 
 
