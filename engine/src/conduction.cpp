@@ -49,10 +49,12 @@ void ConductionStepper::rate(const Particles& p, const Params& params, const dou
       const ConductionPairs::List& list = pairs_.lists[static_cast<std::size_t>(slot)];
       const std::uint32_t* pj = list.j.data();
       const float* pc = list.c.data();
+      const std::uint32_t *row_i = list.row_i.data(), *row_end = list.row_end.data();
+      const std::size_t rows = list.row_i.size();
       std::size_t begin = 0;
-      for (std::size_t r = 0; r < list.row_i.size(); ++r) {
-        const std::uint32_t i = list.row_i[r];
-        const std::size_t end = list.row_end[r];
+      for (std::size_t r = 0; r < rows; ++r) {
+        const std::uint32_t i = row_i[r];
+        const std::size_t end = row_end[r];
         const double T_i = T[i], m_i = m[i];
         double sum_i = 0.0;
         if (!repeats) {
@@ -77,9 +79,7 @@ void ConductionStepper::rate(const Particles& p, const Params& params, const dou
       }
     }
     // (The implicit barrier of the loop: every slot's sums are complete.)
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i)
-      for (int v = 1; v < slots; ++v) dudt[i] += slot_sum_block(sums_, n, 1, 0, v)[i];
+    fold_slot_sums(own, sums_, n, 1, 1, slots);
   }
 }
 

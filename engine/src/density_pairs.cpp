@@ -1,5 +1,6 @@
 #include "spinodal/density_pairs.hpp"
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 
@@ -171,28 +172,19 @@ class DensityPass {
   DensityKernel<kVelocity> kernel() { return {p_, p_.scratch_pf.data()}; }
 
   void aim(DensityKernel<kVelocity>& kernel, int s) {
-    double* const own[6] = {p_.rho.data(),    drho_dh_.data(), p_.div_v.data(),
-                            p_.curl_v.data(), curl_y_.data(),  curl_z_.data()};
+    const auto own = results();
     double* sums[6] = {};
     for (int k = 0; k < kSums; ++k)
-      sums[k] = slot_sum_array(own, p_.scratch_slot_sums, p_.n, kSums, k, s);
+      sums[k] = slot_sum_array(own.data(), p_.scratch_slot_sums, p_.n, kSums, k, s);
     kernel.aim(sums);
   }
 
+  void fold() {
+    fold_slot_sums(results().data(), p_.scratch_slot_sums, p_.n, kSums, kSums, slots_);
+  }
+
   void finish(std::size_t i) {
-    const std::size_t n = p_.n;
     const double* inv_h = p_.scratch_pf.data();
-    for (int u = 1; u < slots_; ++u) {
-      const double* s = slot_sum_block(p_.scratch_slot_sums, n, kSums, 0, u);
-      p_.rho[i] += s[i];
-      drho_dh_[i] += s[n + i];
-      if constexpr (kVelocity) {
-        p_.div_v[i] += s[2 * n + i];
-        p_.curl_v[i] += s[3 * n + i];
-        curl_y_[i] += s[4 * n + i];
-        curl_z_[i] += s[5 * n + i];
-      }
-    }
     const double inv_h3 = inv_h[i] * inv_h[i] * inv_h[i];
     p_.rho[i] *= kWendlandC4Norm * inv_h3;
     drho_dh_[i] *= -kWendlandC4Norm * inv_h3 * inv_h[i];
@@ -207,6 +199,12 @@ class DensityPass {
   }
 
  private:
+  // The result arrays, slot 0's sums: rho, drho/dh and (kVelocity) div v, curl v (x, y, z).
+  std::array<double*, 6> results() {
+    return {p_.rho.data(),    drho_dh_.data(), p_.div_v.data(),
+            p_.curl_v.data(), curl_y_.data(),  curl_z_.data()};
+  }
+
   Particles& p_;
   std::vector<double>& drho_dh_;
   std::vector<double> curl_y_, curl_z_;

@@ -253,10 +253,10 @@ class ForcePass {
   Kernel kernel() { return {p_, params_, p_.scratch_pf.data(), p_.scratch_inv_h.data()}; }
 
   void aim(Kernel& kernel, int s) {
-    double* const own[6] = {p_.acc.x(),     p_.acc.y(),        p_.acc.z(),
-                            p_.dudt.data(), p_.drho_dt.data(), p_.vsig.data()};
+    const auto own = results();
     double* a[6];
-    for (int k = 0; k < 6; ++k) a[k] = slot_sum_array(own, p_.scratch_slot_sums, p_.n, 6, k, s);
+    for (int k = 0; k < 6; ++k)
+      a[k] = slot_sum_array(own.data(), p_.scratch_slot_sums, p_.n, 6, k, s);
     ConductionPairs::List* own_record = nullptr;
     if constexpr (kRecord) {
       own_record = &record_->lists[static_cast<std::size_t>(s)];
@@ -265,23 +265,21 @@ class ForcePass {
     kernel.aim(ForceSums{a[0], a[1], a[2], a[3], a[4], a[5]}, own_record);
   }
 
+  // Five sums and the largest signal speed (vsig, the last).
+  void fold() { fold_slot_sums(results().data(), p_.scratch_slot_sums, p_.n, 6, 5, slots_); }
+
   void finish(std::size_t i) {
-    const std::size_t n = p_.n;
-    for (int u = 1; u < slots_; ++u) {
-      const double* s = slot_sum_block(p_.scratch_slot_sums, n, 6, 0, u);
-      p_.acc.x()[i] += s[i];
-      p_.acc.y()[i] += s[n + i];
-      p_.acc.z()[i] += s[2 * n + i];
-      p_.dudt[i] += s[3 * n + i];
-      p_.drho_dt[i] += s[4 * n + i];
-      p_.vsig[i] = std::max(p_.vsig[i], s[5 * n + i]);
-    }
     // Continuity with grad-h: drho/dt = f_i sum_j m_j v_ij . grad_i W_ij(h_i); used to
     // predict h for the next density pass.
     p_.drho_dt[i] *= p_.f[i];
   }
 
  private:
+  // The result arrays, slot 0's sums: a (x, y, z), du/dt, drho/dt and vsig.
+  std::array<double*, 6> results() {
+    return {p_.acc.x(), p_.acc.y(), p_.acc.z(), p_.dudt.data(), p_.drho_dt.data(), p_.vsig.data()};
+  }
+
   Particles& p_;
   const CellGrid& grid_;
   const Params& params_;

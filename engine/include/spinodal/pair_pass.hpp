@@ -26,7 +26,9 @@
 //   void prepare(int slots)            once, before any cell, on one thread
 //   Kernel kernel()                    each thread's kernel (its buffers, no sums yet)
 //   void aim(Kernel& k, int slot)      zero slot's sums and point k at them
-//   void finish(std::size_t i)         every particle, once every slot's sums are done
+//   void fold()                        on every thread, once every slot is done: the
+//                                      slots' sums into the results (fold_slot_sums)
+//   void finish(std::size_t i)         every particle, once the sums are folded
 // One kernel per thread, aimed at each of its slots in turn, and the slot's cells in a
 // plain loop: made per slot, or with the cells visited through a callback, the kernel's
 // pointers no longer fit the registers of the pair loops (GCC 12 spilled them, 11 % more
@@ -115,6 +117,8 @@ void run_pair_pass(const Particles& p, const CellGrid& grid, const GhostCells& g
       }
     }
     // (The implicit barrier of the loop: every slot's sums are complete.)
+    pass.fold();
+#pragma omp barrier
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) pass.finish(i);
   }
