@@ -30,9 +30,9 @@
 //                                      slots' sums into the results (fold_slot_sums)
 //   void finish(std::size_t i)         every particle, once the sums are folded
 // One kernel per thread, aimed at each of its slots in turn, and the slot's cells in a
-// plain loop: made per slot, or with the cells visited through a callback, the kernel's
-// pointers no longer fit the registers of the pair loops (GCC 12 spilled them, 11 % more
-// instructions in the pair passes).
+// plain loop: with the kernel made per slot inside the slot loop and the cells visited
+// through a callback, GCC 12 kept the pair loops' pointers on the stack and reloaded them
+// in the loops (11 % more instructions in the pair passes, docs/performance.md).
 #pragma once
 
 #include <omp.h>
