@@ -1,23 +1,26 @@
 #include "spinodal/density_pairs.hpp"
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 
 #include "spinodal/kernel.hpp"
 #include "spinodal/pair_pass.hpp"
-#include "spinodal/thread_sums.hpp"
+#include "spinodal/slot_sums.hpp"
 
 namespace spinodal {
 
 namespace {
 
-// The density pass's kernel (pair_pass.hpp): besides the PairBuffer, the masses, 1/h and
-// (kVelocity) the velocities of the buffered particles, and the sums the pairs give them.
+// The density pass's kernel (pair_pass.hpp), one per thread: besides the PairBuffer, the masses,
+// 1/h and (kVelocity) the velocities of the buffered particles, the sums the pairs give them,
+// and where it adds them (its present slot's arrays).
 template <bool kVelocity>
 class DensityKernel {
  public:
-  DensityKernel(const Particles& p, const double* inv_h, double* const* sums)
-      : p_(p), inv_h_(inv_h) {
+  DensityKernel(const Particles& p, const double* inv_h) : p_(p), inv_h_(inv_h) {}
+
+  void aim(double* const* sums) {
     for (int k = 0; k < 6; ++k) out_[k] = sums[k];
   }
 
@@ -132,13 +135,13 @@ class DensityKernel {
  private:
   const Particles& p_;
   const double* inv_h_;
-  double* out_[6] = {};  // the thread's sums: rho, drho/dh, div v, curl v (x, y, z)
+  double* out_[6] = {};  // the slot's sums: rho, drho/dh, div v, curl v (x, y, z)
   std::vector<double> m_, inv_hb_, vx_, vy_, vz_;
   std::vector<double> rho_, drho_dh_, div_, curl_x_, curl_y_, curl_z_;
   std::vector<double> row_w_, row_dh_, row_div_, row_cx_, row_cy_, row_cz_;
 };
 
-// The pass (pair_pass.hpp): two sums per particle for every thread after the first, six
+// The pass (pair_pass.hpp): two sums per particle for every slot after the first, six
 // with the velocity gradient. The curl components are summed in vectors of their own,
 // folded into |curl v| at the end.
 template <bool kVelocity>
@@ -161,34 +164,27 @@ class DensityPass {
     }
   }
 
-  void prepare(int n_threads) {
-    n_threads_ = n_threads;
-    size_thread_sums(p_.scratch_thread_sums, p_.n, kSums, n_threads);
+  void prepare(int slots) {
+    slots_ = slots;
+    size_slot_sums(p_.scratch_slot_sums, p_.n, kSums, slots);
   }
 
-  DensityKernel<kVelocity> kernel(int t) {
-    double* const own[6] = {p_.rho.data(),    drho_dh_.data(), p_.div_v.data(),
-                            p_.curl_v.data(), curl_y_.data(),  curl_z_.data()};
+  DensityKernel<kVelocity> kernel() { return {p_, p_.scratch_pf.data()}; }
+
+  void aim(DensityKernel<kVelocity>& kernel, int s) {
+    const auto own = results();
     double* sums[6] = {};
     for (int k = 0; k < kSums; ++k)
-      sums[k] = thread_sum_array(own, p_.scratch_thread_sums, p_.n, kSums, k, t);
-    return {p_, p_.scratch_pf.data(), sums};
+      sums[k] = slot_sum_array(own.data(), p_.scratch_slot_sums, p_.n, kSums, k, s);
+    kernel.aim(sums);
+  }
+
+  void fold() {
+    fold_slot_sums(results().data(), p_.scratch_slot_sums, p_.n, kSums, kSums, slots_);
   }
 
   void finish(std::size_t i) {
-    const std::size_t n = p_.n;
     const double* inv_h = p_.scratch_pf.data();
-    for (int u = 1; u < n_threads_; ++u) {
-      const double* s = thread_sum_block(p_.scratch_thread_sums, n, kSums, 0, u);
-      p_.rho[i] += s[i];
-      drho_dh_[i] += s[n + i];
-      if constexpr (kVelocity) {
-        p_.div_v[i] += s[2 * n + i];
-        p_.curl_v[i] += s[3 * n + i];
-        curl_y_[i] += s[4 * n + i];
-        curl_z_[i] += s[5 * n + i];
-      }
-    }
     const double inv_h3 = inv_h[i] * inv_h[i] * inv_h[i];
     p_.rho[i] *= kWendlandC4Norm * inv_h3;
     drho_dh_[i] *= -kWendlandC4Norm * inv_h3 * inv_h[i];
@@ -203,22 +199,29 @@ class DensityPass {
   }
 
  private:
+  // The result arrays, slot 0's sums: rho, drho/dh and (kVelocity) div v, curl v (x, y, z).
+  std::array<double*, 6> results() {
+    return {p_.rho.data(),    drho_dh_.data(), p_.div_v.data(),
+            p_.curl_v.data(), curl_y_.data(),  curl_z_.data()};
+  }
+
   Particles& p_;
   std::vector<double>& drho_dh_;
   std::vector<double> curl_y_, curl_z_;
-  int n_threads_ = 1;
+  int slots_ = 1;
 };
 
 }  // namespace
 
 void density_at_present_h(Particles& p, const CellGrid& grid, std::vector<double>& drho_dh,
-                          bool velocity_gradient, const GhostCells& ghost_cells, SelectPath path) {
+                          bool velocity_gradient, const GhostCells& ghost_cells, int slots,
+                          SelectPath path) {
   if (velocity_gradient) {
     DensityPass<true> pass(p, drho_dh);
-    run_pair_pass(p, grid, ghost_cells, path, pass);
+    run_pair_pass(p, grid, ghost_cells, slots, path, pass);
   } else {
     DensityPass<false> pass(p, drho_dh);
-    run_pair_pass(p, grid, ghost_cells, path, pass);
+    run_pair_pass(p, grid, ghost_cells, slots, path, pass);
   }
 }
 

@@ -8,29 +8,33 @@
 #include "spinodal/kernel.hpp"
 #include "spinodal/pair_pass.hpp"
 #include "spinodal/pair_physics.hpp"
-#include "spinodal/thread_sums.hpp"
+#include "spinodal/slot_sums.hpp"
 
 namespace spinodal {
 
 namespace {
 
-// Where one thread adds its sums: the particle arrays for thread 0, scratch for the
-// others (summed into the particle arrays at the end of the pass).
+// Where one slot adds its sums: the particle arrays for slot 0, scratch for the others
+// (summed into the particle arrays, in slot order, at the end of the pass).
 struct ForceSums {
   double *ax, *ay, *az, *dudt, *div, *vsig;
 };
 
-// The force pass's kernel (pair_pass.hpp). Its buffer holds, besides the PairBuffer, every
-// field the pair physics reads of j; the a*, dudt, div and vsig arrays collect what the
-// pairs give to the buffered particles.
-// kRecord: store every pair's conduction coefficient for the RKL2 stages
+// The force pass's kernel (pair_pass.hpp), one per thread, aimed at one slot's sums (and
+// record) at a time. Its buffer holds, besides the PairBuffer, every field the pair physics
+// reads of j; the a*, dudt, div and vsig arrays collect what the pairs give to the buffered
+// particles. kRecord: store every pair's conduction coefficient for the RKL2 stages
 // (conduction_pairs.hpp) instead of adding conduction to du/dt.
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 class ForceKernel {
  public:
-  ForceKernel(const Particles& p, const Params& params, const double* pf, const double* inv_h,
-              ForceSums out, ConductionPairs::List* record)
-      : p_(p), params_(params), pf_(pf), inv_h_(inv_h), out_(out), record_(record) {}
+  ForceKernel(const Particles& p, const Params& params, const double* pf, const double* inv_h)
+      : p_(p), params_(params), pf_(pf), inv_h_(inv_h) {}
+
+  void aim(ForceSums out, ConductionPairs::List* record) {
+    out_ = out;
+    record_ = record;
+  }
 
   void start(const PairBuffer& b) {
     const std::size_t nb = b.size();
@@ -205,8 +209,8 @@ class ForceKernel {
   const Particles& p_;
   const Params& params_;
   const double *pf_, *inv_h_;
-  ForceSums out_;
-  ConductionPairs::List* record_;
+  ForceSums out_{};
+  ConductionPairs::List* record_ = nullptr;
   std::vector<std::uint32_t> index32_;  // the buffer's particle indices, for the RKL2 record
   std::vector<double> vx_, vy_, vz_, m_, inv_hb_, rho_, inv_rho_, pfb_, c_, c_visc_, balsara_, T_;
   std::vector<double> ax_, ay_, az_, dudt_, div_, vsig_;
@@ -215,7 +219,7 @@ class ForceKernel {
   std::vector<double> cond_;  // conduction coefficients of one row (RKL2)
 };
 
-// The force pass (pair_pass.hpp): six sums per particle for every thread after the first.
+// The force pass (pair_pass.hpp): six sums per particle for every slot after the first.
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 class ForcePass {
  public:
@@ -234,63 +238,60 @@ class ForcePass {
     }
   }
 
-  void prepare(int n_threads) {
-    n_threads_ = n_threads;
-    size_thread_sums(p_.scratch_thread_sums, p_.n, 6, n_threads);
+  void prepare(int slots) {
+    slots_ = slots;
+    size_slot_sums(p_.scratch_slot_sums, p_.n, 6, slots);
     if constexpr (kRecord) {
-      record_->lists.resize(static_cast<std::size_t>(n_threads));
+      record_->lists.resize(static_cast<std::size_t>(slots));
       const auto& L = grid_.box();
       record_->repeats = 2.0 * grid_.global_hmax() > std::min({L[0], L[1], L[2]});
     }
   }
 
-  ForceKernel<kMomentum, kViscosity, kConduction, kRecord> kernel(int t) {
-    double* const own[6] = {p_.acc.x(),     p_.acc.y(),        p_.acc.z(),
-                            p_.dudt.data(), p_.drho_dt.data(), p_.vsig.data()};
+  using Kernel = ForceKernel<kMomentum, kViscosity, kConduction, kRecord>;
+
+  Kernel kernel() { return {p_, params_, p_.scratch_pf.data(), p_.scratch_inv_h.data()}; }
+
+  void aim(Kernel& kernel, int s) {
+    const auto own = results();
     double* a[6];
-    for (int k = 0; k < 6; ++k) a[k] = thread_sum_array(own, p_.scratch_thread_sums, p_.n, 6, k, t);
+    for (int k = 0; k < 6; ++k)
+      a[k] = slot_sum_array(own.data(), p_.scratch_slot_sums, p_.n, 6, k, s);
     ConductionPairs::List* own_record = nullptr;
     if constexpr (kRecord) {
-      own_record = &record_->lists[static_cast<std::size_t>(t)];
+      own_record = &record_->lists[static_cast<std::size_t>(s)];
       own_record->clear();
     }
-    return {p_,
-            params_,
-            p_.scratch_pf.data(),
-            p_.scratch_inv_h.data(),
-            ForceSums{a[0], a[1], a[2], a[3], a[4], a[5]},
-            own_record};
+    kernel.aim(ForceSums{a[0], a[1], a[2], a[3], a[4], a[5]}, own_record);
   }
 
+  // Five sums and the largest signal speed (vsig, the last).
+  void fold() { fold_slot_sums(results().data(), p_.scratch_slot_sums, p_.n, 6, 5, slots_); }
+
   void finish(std::size_t i) {
-    const std::size_t n = p_.n;
-    for (int u = 1; u < n_threads_; ++u) {
-      const double* s = thread_sum_block(p_.scratch_thread_sums, n, 6, 0, u);
-      p_.acc.x()[i] += s[i];
-      p_.acc.y()[i] += s[n + i];
-      p_.acc.z()[i] += s[2 * n + i];
-      p_.dudt[i] += s[3 * n + i];
-      p_.drho_dt[i] += s[4 * n + i];
-      p_.vsig[i] = std::max(p_.vsig[i], s[5 * n + i]);
-    }
     // Continuity with grad-h: drho/dt = f_i sum_j m_j v_ij . grad_i W_ij(h_i); used to
     // predict h for the next density pass.
     p_.drho_dt[i] *= p_.f[i];
   }
 
  private:
+  // The result arrays, slot 0's sums: a (x, y, z), du/dt, drho/dt and vsig.
+  std::array<double*, 6> results() {
+    return {p_.acc.x(), p_.acc.y(), p_.acc.z(), p_.dudt.data(), p_.drho_dt.data(), p_.vsig.data()};
+  }
+
   Particles& p_;
   const CellGrid& grid_;
   const Params& params_;
   ConductionPairs* record_;
-  int n_threads_ = 1;
+  int slots_ = 1;
 };
 
 template <bool kMomentum, bool kViscosity, bool kConduction, bool kRecord>
 void force_loop(Particles& p, const CellGrid& grid, const Params& params, ConductionPairs* record,
                 const GhostCells& ghost_cells) {
   ForcePass<kMomentum, kViscosity, kConduction, kRecord> pass(p, grid, params, record);
-  run_pair_pass(p, grid, ghost_cells, params.select_path, pass);
+  run_pair_pass(p, grid, ghost_cells, params.sum_slots, params.select_path, pass);
 }
 
 }  // namespace

@@ -8,11 +8,12 @@
 // buffers, the cell's own particles first and in order. Each particle i of the cell is
 // then paired with the buffered particles after it that lie within max(h_i, h_j)
 // (pair_select.hpp, by the form `path` of select_path.hpp), so every pair is visited once and gives
-// to both sides. What the pairs give to the buffered particles is added to the thread's sums when
-// the cell is done. Cells go to the threads in static round-robin chunks: each thread's sums, and
-// so the result, are the same bits on every run with the same number of threads.
+// to both sides. What the pairs give to the buffered particles is added to the slot's sums when the
+// cell is done. Cells go to a fixed number of slots in round-robin chunks, each slot run by one
+// thread at a time and summed in slot order at the end (slot_sums.hpp): the result is
+// the same bits for any number of threads.
 //
-// A kernel has, for one thread:
+// A kernel has, for one thread (pointed at one slot's sums at a time):
 //   void start(const PairBuffer& b)    the cell's PairBuffer (below) is complete: copy the
 //                                      fields the pair physics reads of the b.size()
 //                                      particles b.index, zero their sums and size the row
@@ -20,15 +21,23 @@
 //   void row(std::size_t i, std::size_t li, const PairBuffer& b, std::size_t n_sel)
 //                                      the pairs of particle i (at place li of the buffer)
 //                                      with the places b.sel[0..n_sel)
-//   void flush(const PairBuffer& b)    the buffer's sums into the thread's sums
+//   void flush(const PairBuffer& b)    the buffer's sums into the slot's sums
 // and a pass has:
-//   void prepare(int n_threads)        once, before any cell, on one thread
-//   Kernel kernel(int thread)          each thread's kernel
-//   void finish(std::size_t i)         every particle, once every thread's sums are done
+//   void prepare(int slots)            once, before any cell, on one thread
+//   Kernel kernel()                    each thread's kernel (its buffers, no sums yet)
+//   void aim(Kernel& k, int slot)      zero slot's sums and point k at them
+//   void fold()                        on every thread, once every slot is done: the
+//                                      slots' sums into the results (fold_slot_sums)
+//   void finish(std::size_t i)         every particle, once the sums are folded
+// One kernel per thread, aimed at each of its slots in turn, and the slot's cells in a
+// plain loop: with the kernel made per slot inside the slot loop and the cells visited
+// through a callback, GCC 12 kept the pair loops' pointers on the stack and reloaded them
+// in the loops (11 % more instructions in the pair passes, docs/performance.md).
 #pragma once
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -37,6 +46,7 @@
 #include "spinodal/mpi/ghost_cells.hpp"
 #include "spinodal/pair_select.hpp"
 #include "spinodal/particles.hpp"
+#include "spinodal/slot_sums.hpp"
 
 namespace spinodal {
 
@@ -81,24 +91,34 @@ void cell_pairs(const Particles& p, const CellGrid& grid, int c,
 
 template <class Pass>
 void run_pair_pass(const Particles& p, const CellGrid& grid, const GhostCells& ghost_cells,
-                   SelectPath path, Pass& pass) {
+                   int slots, SelectPath path, Pass& pass) {
   const int n_cells = grid.n_cells();
   const std::size_t n = p.n;
 #pragma omp parallel
   {
 #pragma omp single
-    pass.prepare(omp_get_num_threads());
-    auto kernel = pass.kernel(omp_get_thread_num());
+    pass.prepare(slots);
+    // (The implicit barrier of single: the slots' scratch is sized.)
     std::vector<NeighbourCell> cells;
     PairBuffer b;
-#pragma omp for schedule(static, 4)
-    for (int c = 0; c < n_cells; ++c) {
-      if (grid.cell_begin(c) == grid.cell_end(c)) continue;
-      grid.pair_cells(c, cells);
-      if (!ghost_cells.needed(c, cells)) continue;
-      cell_pairs(p, grid, c, cells, ghost_cells, path, b, kernel);
+    auto kernel = pass.kernel();
+#pragma omp for schedule(dynamic, 1)
+    for (int s = 0; s < slots; ++s) {
+      pass.aim(kernel, s);
+      // Slot s's cells: the chunks of kSlotChunk cells s, s + slots, ... (slot_sums.hpp).
+      for (int first = s * kSlotChunk; first < n_cells; first += slots * kSlotChunk) {
+        const int last = std::min(n_cells, first + kSlotChunk);
+        for (int c = first; c < last; ++c) {
+          if (grid.cell_begin(c) == grid.cell_end(c)) continue;
+          grid.pair_cells(c, cells);
+          if (!ghost_cells.needed(c, cells)) continue;
+          cell_pairs(p, grid, c, cells, ghost_cells, path, b, kernel);
+        }
+      }
     }
-    // (The implicit barrier of the loop: every thread's sums are complete.)
+    // (The implicit barrier of the loop: every slot's sums are complete.)
+    pass.fold();
+#pragma omp barrier
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) pass.finish(i);
   }

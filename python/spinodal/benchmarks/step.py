@@ -65,6 +65,7 @@ PARAMS = (
     "h_tolerance",
     "cell_particles",
     "select_path",
+    "sum_slots",
     "initial_conditions",
 )
 
@@ -115,6 +116,7 @@ def step_params(
     h_tolerance: float | None = None,
     cell_particles: float | None = None,
     select_path: str | None = None,
+    sum_slots: int | None = None,
 ) -> _engine.Params:
     """The benchmark's engine parameters for ``physics`` (PHYSICS_CHOICES)."""
     choice = PHYSICS_CHOICES[physics]
@@ -135,6 +137,12 @@ def step_params(
         params.cell_particles = cell_particles
     if select_path is not None:
         params.select_path = select_path  # an unknown name: ValueError naming the choices
+    if sum_slots is not None:
+        if not hasattr(params, "sum_slots"):
+            raise ValueError("sum_slots: this engine sums its pairs per thread, not in slots")
+        if sum_slots < 1:
+            raise ValueError(f"sum_slots: must be >= 1 (got {sum_slots})")
+        params.sum_slots = sum_slots
     return params
 
 
@@ -164,6 +172,19 @@ def _timed_steps(sim: _engine.Simulation, steps: int) -> dict[str, Any]:
     }
 
 
+def _numerics(sim: _engine.Simulation, params: _engine.Params) -> dict[str, Any]:
+    """The numerical settings a result names: h tolerance, cell size, the pair selection's
+    form and calibration, the sum slots (engines without a setting report a stand-in)."""
+    return {
+        "h_tolerance": float(params.h_tolerance),
+        "cell_particles": float(params.cell_particles),
+        "select_path": getattr(sim, "select_path", "compiled"),  # engines without the choice
+        "select_calibration": select_calibration(),
+        # None: an engine that sums per thread (before the slots).
+        "sum_slots": getattr(params, "sum_slots", None),
+    }
+
+
 def bench(
     n: int = 32768,
     n_ngb: int = 250,
@@ -181,6 +202,7 @@ def bench(
     h_tolerance: float | None = None,
     cell_particles: float | None = None,
     select_path: str | None = None,
+    sum_slots: int | None = None,
 ) -> Result | None:
     """Measure the engine; returns the JSON-ready result.
 
@@ -191,9 +213,8 @@ def bench(
     check_options(n, n_ngb, threads, steps, physics, tile, state, dt_max, conduction)
     if ranks > 1 and mpi.world_size() != ranks:
         raise ValueError(f"ranks: {ranks} needs an MPI job of that size (spinodal bench --ranks)")
-    params = step_params(
-        n_ngb, threads, physics, dt_max, conduction, h_tolerance, cell_particles, select_path
-    )
+    numerics = (h_tolerance, cell_particles, select_path, sum_slots)
+    params = step_params(n_ngb, threads, physics, dt_max, conduction, *numerics)
     if ic is None:
         ic = bench_initial_conditions(n, n_ngb, seed, threads, lattice, tile, state)
     rss_before = _peak_rss_bytes()
@@ -229,10 +250,7 @@ def bench(
         "state": state,
         "conduction": conduction,
         "dt_max": dt_max,
-        "h_tolerance": float(params.h_tolerance),
-        "cell_particles": float(params.cell_particles),
-        "select_path": getattr(sim, "select_path", "compiled"),  # engines without the choice
-        "select_calibration": select_calibration(),
+        **_numerics(sim, params),
         "initial_conditions": (
             "jittered lattice" if lattice else f"glass tiled {tile}³" if tile > 1 else "glass"
         ),
@@ -323,6 +341,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the pair selection's form: auto (default: the fastest measured on this CPU), "
         "scalar, avx2, avx512-compress-store or avx512-register",
     )
+    parser.add_argument(
+        "--sum-slots", type=int, default=None, help="slots of the pair sums (engine default)"
+    )
 
 
 def argv_of(args: argparse.Namespace) -> list[str]:
@@ -341,6 +362,8 @@ def argv_of(args: argparse.Namespace) -> list[str]:
         words += ["--cell-particles", repr(args.cell_particles)]
     if args.select_path is not None:
         words += ["--select-path", args.select_path]
+    if args.sum_slots is not None:
+        words += ["--sum-slots", str(args.sum_slots)]
     return words
 
 
@@ -380,6 +403,7 @@ def run(args: argparse.Namespace) -> Result | None:
         h_tolerance=args.h_tolerance,
         cell_particles=args.cell_particles,
         select_path=args.select_path,
+        sum_slots=args.sum_slots,
     )
 
 
