@@ -21,6 +21,7 @@ from spinodal.benchmarks import (
     mpi_model,
     pairs,
     parallel,
+    peers,
     quench,
     scaling,
     step,
@@ -48,6 +49,7 @@ CASES: dict[str, Case] = {
         pairs.CASE,
         h_prediction.CASE,
         flops.CASE,
+        peers.CASE,
         ab.CASE,
     )
 }
