@@ -14,7 +14,7 @@ where η = h / (m/ρ)^(1/3). The same N_ngb in both codes is therefore
 
     η = (3 N_ngb / (4π))^(1/3) / γ,    γ = 2.207940 (Wendland C4, 3D, kernel_hydro.h),
 
-η = 1.76990 for N_ngb = 250. Gadget-2's h is the support radius of its cubic spline and
+η = 1.769959 for N_ngb = 250. Gadget-2's h is the support radius of its cubic spline and
 its ``DesNumNgb`` the same (4π/3) h³ ρ / m: N_ngb is passed as it is.
 """
 

@@ -120,7 +120,7 @@ class Swift:
         text = _run([*argv, "params.yml"], self.work, log, timeout)
         if "build" not in self.about:
             self.about["build"] = _banner(
-                text, ("Version", "Revision", "Compiler", "CFLAGS", "Configuration options")
+                text, ("Version", "Compiler", "CFLAGS", "Config. options")
             )
         timed = peer_files.timed_steps(peer_files.parse_swift_steps(text), WARMUP, steps, self.n)
         bad = [s.step for s in timed if not np.isclose(s.dt, self.dt)]
