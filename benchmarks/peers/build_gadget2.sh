@@ -18,8 +18,7 @@ if [ $# -ne 2 ]; then
 fi
 SRC="$(cd "$1" && pwd)"
 [ -d "$SRC/Gadget2" ] && SRC="$SRC/Gadget2"
-mkdir -p "$2"
-BUILD="$(cd "$2" && pwd)"
+BUILD="$(realpath -m "$2")"
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 case "$BUILD/" in
   "$ROOT"/*) echo "refusing: BUILD_DIR $BUILD is inside the repository $ROOT" >&2; exit 2 ;;
@@ -41,6 +40,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "  Debian/Ubuntu: apt-get install make libopenmpi-dev openmpi-bin libgsl-dev" >&2
   exit 2
 fi
+mkdir -p "$BUILD"
 rsync -a --delete --exclude html --exclude '*.o' "$SRC"/ "$BUILD"/src-copy/
 cd "$BUILD/src-copy"
 MAKEFILE=Makefile

@@ -18,8 +18,7 @@ if [ $# -ne 2 ]; then
   exit 2
 fi
 SRC="$(cd "$1" && pwd)"
-mkdir -p "$2"
-BUILD="$(cd "$2" && pwd)"
+BUILD="$(realpath -m "$2")"
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 case "$BUILD/" in
   "$ROOT"/*) echo "refusing: BUILD_DIR $BUILD is inside the repository $ROOT" >&2; exit 2 ;;
@@ -42,6 +41,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 # configure and autoreconf write into the source tree: work on a copy of it, so that
 # SRC_DIR stays a clean checkout and one source can feed several builds.
+mkdir -p "$BUILD"
 rsync -a --delete --exclude .git "$SRC"/ "$BUILD"/src-copy/
 cd "$BUILD/src-copy"
 if [ ! -x configure ]; then

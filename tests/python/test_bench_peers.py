@@ -254,3 +254,20 @@ def test_real_peer_run(tmp_path: Path, peer: str) -> None:
         assert about["target_neighbours"] == pytest.approx(NGB, abs=1e-3)
         assert "wendland-C4" in about["build"]["Config. options"]
     assert math.isclose(result["peers"][name]["dt"], 2.0**-10)
+
+
+@pytest.mark.parametrize("script", ["build_swift.sh", "build_gadget2.sh"])
+def test_build_scripts_refuse_clearly(tmp_path: Path, script: str) -> None:
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "peers" / script
+    inside = path.parents[2] / "build" / "peer-refused"
+    for args, message in [
+        ((), "usage"),
+        ((tmp_path, tmp_path / "out"), "is not"),  # an empty directory is no source tree
+        ((tmp_path, inside), "inside the repository"),
+    ]:
+        done = subprocess.run(
+            ["bash", str(path), *map(str, args)], capture_output=True, text=True, timeout=60
+        )
+        assert done.returncode == 2, (args, done.stderr)
+        assert message in done.stderr, (args, done.stderr)
+    assert not (tmp_path / "out").exists() and not inside.exists()
