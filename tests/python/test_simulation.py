@@ -65,6 +65,9 @@ def test_simulation_checks_its_input(glass_file: Path) -> None:
     ic = read_initial_conditions(glass_file)
     sim = spinodal.Simulation(spinodal.load_config(CONFIG), ic, threads=1)
     assert sim.config.threads == 1 and sim.notes == []
+    # More threads than sum slots: the pair passes leave some idle, and the run says so.
+    few_slots = spinodal.Simulation({**CONFIG, "sum_slots": 1}, ic, threads=2)
+    assert any("sum_slots 1" in note for note in few_slots.notes)
     with pytest.raises(ValueError, match="before the simulation time"):
         sim.advance(-1.0)
     with pytest.raises(ValueError, match="no particle array 'density'"):

@@ -24,7 +24,7 @@ import numpy as np
 
 from spinodal.config.model import RunConfig, check_against_initial_conditions, load_config
 from spinodal.engine.params import Simulation as EngineSimulation
-from spinodal.engine.params import make_params, make_simulation
+from spinodal.engine.params import make_params, make_simulation, max_threads
 from spinodal.engine.state import by_id
 from spinodal.ic.checks import check_for_run
 from spinodal.ic.conditions import InitialConditions
@@ -71,6 +71,7 @@ class Simulation:
     ) -> None:
         self.config = resolve_config(config, threads)
         self.notes: list[str] = []
+        self._check_threads()
         self.initial_conditions = self._checked(ic)
         # The initial noise (spinodal.ic.noise) is part of the initial state.
         start, self.noise = apply_noise(self.initial_conditions, self.config)
@@ -79,6 +80,16 @@ class Simulation:
         )
         if self.config.quench is not None:
             self.engine.set_temperature(self.config.quench.T0)
+
+    def _check_threads(self) -> None:
+        """A note where the pair passes cannot use every thread (engine sum slots)."""
+        threads = self.config.threads or max_threads()
+        if threads > self.config.sum_slots:
+            self.notes.append(
+                f"threads: {threads} threads but sum_slots {self.config.sum_slots}: the pair "
+                f"passes use {self.config.sum_slots} of them; set sum_slots >= {threads} to use "
+                "all (the bits then hold for any thread count at that value)"
+            )
 
     def _checked(self, source: ICSource) -> InitialConditions:
         """The checks that need the configuration (spinodal.ic.checks)."""
