@@ -10,7 +10,10 @@ cd "$ROOT"
 echo "[tests] style: ruff, clang-format" >&2
 ruff check python tests workflow
 ruff format --check python tests workflow
-clang-format --dry-run -Werror engine/include/spinodal/*.hpp engine/src/*.cpp python/src/*.cpp tests/cpp/*.cpp tests/cpp/*.hpp
+# Every C++ source and header, the subfolders (engine/include/spinodal/mpi, engine/src/mpi)
+# included.
+mapfile -t cxx < <(find engine python/src tests/cpp -type f \( -name '*.cpp' -o -name '*.hpp' \) | sort)
+clang-format --dry-run -Werror "${cxx[@]}"
 
 echo "[tests] C++ unit tests" >&2
 cmake -S . -B build/ctest -G Ninja -DSPINODAL_TESTS=ON -DSPINODAL_PYTHON=OFF \
