@@ -22,4 +22,7 @@ cmake --build build/ctest
 ctest --test-dir build/ctest --output-on-failure
 
 echo "[tests] Python tests" >&2
-python -m pytest -q -p no:cacheprovider tests/python "$@"
+# Two workers (pytest-xdist), each test module on one of them (its module fixtures made
+# once): the SLURM tests mostly wait for the cluster while the other worker goes on;
+# tests/python/conftest.py orders the modules, the slowest first.
+python -m pytest -q -p no:cacheprovider -n 2 --dist loadfile --no-loadscope-reorder tests/python "$@"

@@ -13,6 +13,7 @@ cannot run here (not root, SLURM not installable).
 from __future__ import annotations
 
 import fcntl
+import math
 import os
 import re
 import subprocess
@@ -39,12 +40,17 @@ CANNOT_RUN = 77  # scripts/slurm_cluster.sh: this machine cannot run the cluster
 STUDY = "results/study.nc"
 # Variables that hold the wall clock or the host, not the physics.
 VOLATILE = {"wall_time", "wall_time_s", "run_attrs"}
-# The run killed at its time limit: about 120 s of one core (50 000 steps), beyond SLURM's
-# shortest limit (1 minute, enforced by slurmctld's check every 30 s: the kill comes 60-90 s
-# into the job).
-LONG_T_MAX = 250.0
+# The run killed at its time limit. SLURM's shortest limit is 1 minute, and slurmctld
+# enforces limits in a check every 30 s: the kill comes 60-90 s into the job. The run's
+# length is sized from its step rate, measured on this machine just before it is submitted:
+# LONG_RUN_S of wall time at that rate, so that it outlasts the kill on a fast machine and
+# costs little more on a slow one. A run that still ends inside its first job (the machine
+# sped up since the measurement) is sized again from its own rate in the job, at most
+# SIZINGS times.
 LIMIT_MINUTES = 1
-ATTEMPTS = 6
+LONG_RUN_S = 150.0
+CALIBRATION_S = 4.0
+SIZINGS = 3
 TIMEOUT_S = 900
 LOCK_WAIT_S = 1800
 
@@ -73,22 +79,16 @@ def _run_dir(base: dict[str, Any], T0: float) -> str:
 
 
 class Study:
-    """The study configs of the tests (config/test.yaml with three runs off its grid: an
-    MPI run, a long run with frequent checkpoints, a run with a bad time step) and their
-    paths."""
+    """The study configs of the tests (config/test.yaml at its T0 = 0.8 alone, 4 runs, with
+    runs off its grid: an MPI run, a run with a bad time step, and long runs with frequent
+    checkpoints, each in a config of its own) and their paths."""
 
     def __init__(self, root: Path) -> None:
         base = _base()
-        self.mpi_T0, self.long_T0, self.bad_T0 = (_off_grid_T0(base, k) for k in (1, 2, 3))
+        base["grid"]["T0"] = [max(base["grid"]["T0"])]
+        self.root = root
+        self.mpi_T0, self.bad_T0 = (_off_grid_T0(base, k) for k in (1, 2))
         overrides = [
-            {
-                "match": {"T0": self.long_T0, "thermostat": "none"},
-                "run": {
-                    "time": {"t_max": LONG_T_MAX},
-                    "output": {"interval": 1.0},
-                    "checkpoint": {"interval_wall_s": 5.0},
-                },
-            },
             {"match": {"T0": self.bad_T0, "thermostat": "none"}, "run": {"time": {"dt_max": -1.0}}},
         ]
         base["overrides"] = list(base.get("overrides") or []) + overrides
@@ -104,6 +104,32 @@ class Study:
             )
         self.base = base
 
+    def long_T0(self, sizing: int) -> float:
+        """The T0 of the long run of the given sizing (each sizing a run of its own)."""
+        return round(_off_grid_T0(self.base, 3) - 0.001 * sizing, 4)
+
+    def long(self, sizing: int, t_max: float) -> Path:
+        """The study config with the long run of ``sizing`` (to ``t_max``, with its output
+        and checkpoints often)."""
+        T0 = self.long_T0(sizing)
+        override = {
+            "match": {"T0": T0, "thermostat": "none"},
+            "run": {
+                "time": {"t_max": t_max},
+                "output": {"interval": 1.0},
+                "checkpoint": {"interval_wall_s": 5.0},
+            },
+        }
+        path = self.root / f"long_{sizing}.yaml"
+        path.write_text(
+            yaml.safe_dump({**self.base, "overrides": [*self.base["overrides"], override]})
+        )
+        return path
+
+    def glass(self) -> str:
+        res, seed = self.base["resolution"], self.base["seeds"][0]
+        return f"results/glass/N~{res['n_particles']}/ngb~{res['n_ngb']}/seed~{seed}/glass.nc"
+
     def run(self, T0: float) -> str:
         return f"results/runs/{_run_dir(self.base, T0)}/run.nc"
 
@@ -112,11 +138,11 @@ class Study:
 
     def runs(self, work: Path) -> list[Path]:
         """The run files of the study's grid (not the runs off it)."""
-        off = {f"T0~{_fmt(t)}" for t in (self.mpi_T0, self.long_T0, self.bad_T0)}
+        on = {f"T0~{_fmt(t)}" for t in self.base["grid"]["T0"]}
         return sorted(
             p.relative_to(work)
             for p in (work / "results" / "runs").rglob("run.nc")
-            if not off & set(p.parts)
+            if on & set(p.parts)
         )
 
 
@@ -265,8 +291,7 @@ def study(tmp_path_factory: pytest.TempPathFactory) -> Study:
 
 
 def _run_locally(work: Path, study: Study) -> Path:
-    targets = (STUDY, study.run(study.long_T0))
-    proc = _snakemake(work, study.serial, *targets, "--cores", "2", slurm=False)
+    proc = _snakemake(work, study.serial, STUDY, "--cores", "2", slurm=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     proc = _snakemake(
         work, study.mpi["local"], study.run(study.mpi_T0), "--cores", "2", slurm=False
@@ -279,8 +304,8 @@ def _run_locally(work: Path, study: Study) -> Path:
 def local(
     tmp_path_factory: pytest.TempPathFactory, study: Study, cluster: None
 ) -> Iterator[Future[Path]]:
-    """The same study, its long run and its MPI run, run locally (the reference), beside
-    the cluster's jobs: much of a SLURM job's time is waiting (for the scheduler, for the
+    """The same study and its MPI run, run locally (the reference), beside the cluster's
+    jobs: much of a SLURM job's time is waiting (for the scheduler, for the
     executor's next status query), not computing."""
     with ThreadPoolExecutor(max_workers=1) as pool:
         yield pool.submit(_run_locally, tmp_path_factory.mktemp("local"), study)
@@ -358,51 +383,76 @@ def test_mpi_run_inside_the_job(local: Future[Path], on_slurm: Path, study: Stud
     _assert_same_data(local.result(timeout=TIMEOUT_S) / run, on_slurm / run)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="the long run can end inside its first 1-minute job, before slurmctld's 30 s "
-    "check enforces the limit (seen once in a fresh clone: never killed); it then has "
-    "nothing to resume",
-)
-def test_time_limit_then_resume(
-    local: Future[Path], cluster: None, tmp_path: Path, study: Study
-) -> None:
+def _time_rate(config: Path, glass: Path) -> float:
+    """Simulated time per second of wall time of the run of ``config`` from ``glass``, over
+    its first CALIBRATION_S of wall time on one thread."""
+    from spinodal.run.simulation import Simulation
+
+    sim = Simulation(config, glass, distributed=False)
+    start = time.perf_counter()
+    while (wall := time.perf_counter() - start) < CALIBRATION_S:
+        sim.advance(sim.time + 0.25)
+    return sim.time / wall
+
+
+def _rate_in_log(text: str) -> float:
+    """Simulated time per second of wall time of a run that ended (its log's last line)."""
+    t, wall = re.findall(r"\[run\] done: .* \(t = (\S+), \d+ steps, (\S+) s\)", text)[-1]
+    return float(t) / float(wall)
+
+
+def _killed_long_run(
+    work: Path, ref: Path, study: Study, sizing: int, rate: float
+) -> tuple[Future[subprocess.CompletedProcess[str]], Path, float | None]:
+    """The long run of ``sizing``, LONG_RUN_S at ``rate``, started locally in ``ref`` (the
+    uninterrupted reference) and as a job of LIMIT_MINUTES on the cluster in ``work``.
+    Returns the reference's future, the config, and None when the job was killed at its
+    limit, else the run's rate in the job (it ended before the kill)."""
+    T0 = study.long_T0(sizing)
+    config = study.long(sizing, float(math.ceil(rate * LONG_RUN_S)))
+    run, log = study.run(T0), work / study.log(T0)
+    pool = ThreadPoolExecutor(max_workers=1)
+    reference = pool.submit(_snakemake, ref, config, run, "--cores", "1", slurm=False)
+    pool.shutdown(wait=False)
+    proc = _snakemake(work, config, run, "--set-resources", f"run:runtime={LIMIT_MINUTES}")
+    text = log.read_text()
+    assert "[run] resuming" not in text, text
+    if "[run] done:" in text:  # ended inside the job: killed late or not at all
+        return reference, config, _rate_in_log(text)
+    assert proc.returncode != 0 and "TIMEOUT" in proc.stdout + proc.stderr, proc.stderr
+    assert _jobs_of(_sacct(), T0)[-1]["State"] == "TIMEOUT"
+    assert (work / (run + ".checkpoint.npz")).is_file(), text
+    return reference, config, None
+
+
+def test_time_limit_then_resume(local: Future[Path], on_slurm: Path, study: Study) -> None:
     """A run longer than its time limit is killed (TIMEOUT) after writing its checkpoint;
-    each rerun resumes from the last checkpoint, further on, until the run is done, and the
-    run file is the uninterrupted run's."""
-    work = tmp_path  # its own glass job too: this test needs no other
-    run, log = study.run(study.long_T0), work / study.log(study.long_T0)
-    checkpoint = work / (run + ".checkpoint.npz")
-    resumed_at: list[float] = []
-    finished_late = False  # the previous job was killed after its run had ended
-    for attempt in range(ATTEMPTS):
-        proc = _snakemake(
-            work, study.serial, run, "--set-resources", f"run:runtime={LIMIT_MINUTES}"
-        )
-        text = log.read_text()
-        found = re.findall(r"\[run\] resuming .* at t = (\S+)", text)
-        if attempt == 0 or finished_late:
-            assert not found, text
-        else:
-            assert found, f"attempt {attempt + 1} did not resume from the checkpoint:\n{text}"
-            resumed_at.append(float(found[0]))
-        if proc.returncode == 0:
+    the rerun resumes from the checkpoint and finishes, and the run file is the
+    uninterrupted run's, bit for bit."""
+    ref = local.result(timeout=TIMEOUT_S)
+    grid_pt = study.run(max(study.base["grid"]["T0"])).replace("run.nc", "config.yaml")
+    rate = _time_rate(on_slurm / grid_pt, on_slurm / study.glass())
+    for sizing in range(SIZINGS):
+        reference, config, rate_in_job = _killed_long_run(on_slurm, ref, study, sizing, rate)
+        if rate_in_job is None:
             break
-        # A run that ends seconds before the limit can still see its job killed while
-        # Snakemake inside it finishes: TIMEOUT, its file removed, no checkpoint left.
-        finished_late = "[run] done:" in text
-        state = _jobs_of(_sacct(), study.long_T0)[-1]["State"]
-        assert state == "TIMEOUT", proc.stdout + proc.stderr
-        assert "TIMEOUT" in proc.stdout + proc.stderr
-        assert checkpoint.is_file() or finished_late
+        reference.result(timeout=TIMEOUT_S)
+        rate = rate_in_job
     else:
-        pytest.fail(f"not done after {ATTEMPTS} attempts of {LIMIT_MINUTES} min")
-    assert resumed_at, "the run was never killed at its time limit"
-    assert resumed_at == sorted(resumed_at) and len(set(resumed_at)) == len(resumed_at)
-    states = [j["State"] for j in _jobs_of(_sacct(), study.long_T0)]
-    assert states[-1] == "COMPLETED" and set(states[:-1]) == {"TIMEOUT"}, states
-    assert not checkpoint.exists()
-    _assert_same_data(local.result(timeout=TIMEOUT_S) / run, work / run)
+        pytest.fail(f"the long run ended inside its first job {SIZINGS} times")
+    T0 = study.long_T0(sizing)
+    run, log = study.run(T0), on_slurm / study.log(T0)
+    proc = _snakemake(on_slurm, config, run)  # the profile's 10 minutes
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    text = log.read_text()
+    resumed = re.findall(r"\[run\] resuming .* at t = (\S+)", text)
+    assert len(resumed) == 1 and float(resumed[0]) > 0, f"not resumed from its checkpoint:\n{text}"
+    states = [j["State"] for j in _jobs_of(_sacct(), T0)]
+    assert states == ["TIMEOUT", "COMPLETED"], states
+    assert not (on_slurm / (run + ".checkpoint.npz")).exists()
+    done = reference.result(timeout=TIMEOUT_S)
+    assert done.returncode == 0, done.stdout + done.stderr
+    _assert_same_data(ref / run, on_slurm / run)
 
 
 def test_bad_config_fails_naming_the_cause(on_slurm: Path, study: Study) -> None:
