@@ -409,7 +409,7 @@ def _killed_long_run(
     Returns the reference's future, the config, and None when the job was killed at its
     limit, else the run's rate in the job (it ended before the kill)."""
     T0 = study.long_T0(sizing)
-    config = study.long(sizing, float(math.ceil(rate * LONG_RUN_S)))
+    config = study.long(sizing, float(max(1, math.ceil(rate * LONG_RUN_S))))
     run, log = study.run(T0), work / study.log(T0)
     pool = ThreadPoolExecutor(max_workers=1)
     reference = pool.submit(_snakemake, ref, config, run, "--cores", "1", slurm=False)
