@@ -103,12 +103,14 @@ def _planned_outputs(text: str) -> dict[str, list[str]]:
 
 def test_only_publishing_writes_into_docs(tmp_path: Path) -> None:
     """Every rule writes under results/; the generated pages (study, accuracy, paper
-    check, model study) go to docs/ only by the publishing targets (rules/docs.smk)."""
-    targets = ("all", "accuracy", "paper_check", "model_study", "study_page")
+    check, model study, resolution sweep) go to docs/ only by the publishing targets
+    (rules/docs.smk)."""
+    targets = ("all", "accuracy", "paper_check", "model_study", "study_page", "resolution_page")
     proc = snakemake(tmp_path, CONFIGS / "test.yaml", "--dry-run", *targets)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     outputs = _planned_outputs(proc.stdout)
-    assert {"run", "figure_fig1", "accuracy", "paper_check", "model_study"} <= set(outputs)
+    expected = {"run", "figure_fig1", "accuracy", "paper_check", "model_study", "resolution_sweep"}
+    assert expected <= set(outputs)
     stray = [f for files in outputs.values() for f in files if not f.startswith("results/")]
     assert stray == []
     proc = snakemake(tmp_path, CONFIGS / "test.yaml", "--dry-run", "publish_docs")
@@ -119,6 +121,7 @@ def test_only_publishing_writes_into_docs(tmp_path: Path) -> None:
     docs = set(into_docs["publish_page"])
     assert {"docs/study/fig1.png", "docs/study/table2.md", "docs/accuracy/index.md"} <= docs
     assert {"docs/paper_check/paper_check.md", "docs/paper_check/model_study.md"} <= docs
+    assert "docs/resolution/frontier.png" in docs
     assert all(f.startswith("results/") for r, fs in published.items() if r != "publish_page"
                for f in fs)  # fmt: skip
 
@@ -176,7 +179,7 @@ def test_generated_run_configs(tmp_path: Path) -> None:
     ]
     path = tmp_path / "study.yaml"
     path.write_text(yaml.safe_dump(config))
-    base = "results/runs/N~500/ngb~40/dt~0.005/seed~1"
+    base = "results/runs/L~1/N~500/ngb~40/dt~0.005/sigma~glass/seed~1"
     targets = [
         f"{base}/T0~0.8/thermostat~none/tau~inf/config.yaml",
         f"{base}/T0~0.8/thermostat~scaling/tau~0/config.yaml",
@@ -257,7 +260,7 @@ def test_tiny_study_figures_and_tables(tiny_study: Path) -> None:
     assert fidelity[np.isclose(fidelity.T0, 0.8)].ours.notna().any()
     for name in ("table1", "table2", "fidelity"):
         text = (results / "tables" / f"{name}.md").read_text()
-        assert "Resolution: N = 500, N_ngb = 40" in text
+        assert "Resolution: L = 1, N = 500, N_ngb = 40" in text
         assert (results / "tables" / f"{name}.html").stat().st_size > 500
     logs = results / "logs"
     assert len(list((logs / "runs").rglob("run.log"))) == 8
@@ -288,7 +291,10 @@ def test_tiny_study_add_tau(tiny_study: Path, tmp_path: Path) -> None:
 # --------------------------------------------------------------------------------------
 # The engine's identity in the workflow
 
-ONE_RUN = "results/runs/N~500/ngb~40/dt~0.005/seed~1/T0~0.75/thermostat~scaling/tau~0/run.nc"
+ONE_RUN = (
+    "results/runs/L~1/N~500/ngb~40/dt~0.005/sigma~glass/seed~1"
+    "/T0~0.75/thermostat~scaling/tau~0/run.nc"
+)
 
 
 def test_other_engine_reruns_the_simulation(tmp_path: Path) -> None:

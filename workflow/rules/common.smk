@@ -74,15 +74,25 @@ def module_code(*modules):
     return _CODE.code_hash(*modules, root=_SRC)
 
 
-RES_DIR = "N~{}/ngb~{}/dt~{}".format(
-    RESOLUTION["n_particles"], RESOLUTION["n_ngb"], fmt(RESOLUTION["dt_max"])
-)
+def resolution_dir(resolution):
+    """The path part of a resolution: L~<box>/N~<N>/ngb~<N_ngb>/dt~<dt_max>/sigma~<σ_ρ>
+    (``glass`` for the glass's own initial scatter)."""
+    return "L~{}/N~{}/ngb~{}/dt~{}/sigma~{}".format(
+        fmt(resolution.get("box_length", 1.0)),
+        resolution["n_particles"],
+        resolution["n_ngb"],
+        fmt(resolution["dt_max"]),
+        GRID_CONFIGS.sigma_path(resolution.get("sigma_rho")),
+    )
 
 
-def run_file(scene, name="run.nc"):
+RES_DIR = resolution_dir(RESOLUTION)
+
+
+def run_file(scene, name="run.nc", res_dir=RES_DIR):
     """Path of a run's file: results/runs/<resolution>/seed~S/T0~X/thermostat~K/tau~Y/NAME."""
     return "results/runs/{}/seed~{}/T0~{}/thermostat~{}/tau~{}/{}".format(
-        RES_DIR, scene["seed"], scene["T0"], scene["thermostat"], scene["tau"], name
+        res_dir, scene["seed"], scene["T0"], scene["thermostat"], scene["tau"], name
     )
 
 
@@ -118,6 +128,7 @@ def run_config(wildcards):
         seed=wildcards.seed,
         n_ngb=wildcards.ngb,
         dt_max=wildcards.dt,
+        sigma_rho=wildcards.sigma,
     )
 
 
@@ -214,3 +225,28 @@ ACCURACY_DOC_FIGURES = [work_precision_file(p, "png") for p in ACCURACY_PROBLEMS
 ACCURACY_DOC_TABLES = [work_precision_file(p, "csv") for p in ACCURACY_PROBLEMS] + [
     f"{STABILITY_DIR}/stability.csv"
 ]
+
+
+# The resolution sweep (config/resolution_sweep.yaml; rules/resolution_sweep.smk): the
+# fidelity score's runs at each of its points, through the study's own rules.
+SWEEP_CONFIG = config.get(
+    "resolution_sweep", str(Path(workflow.basedir).parent / "config" / "resolution_sweep.yaml")
+)
+SWEEP = yaml.safe_load(Path(SWEEP_CONFIG).read_text(encoding="utf-8"))
+SWEEP_DIR = "results/resolution"
+SWEEP_POINTS = [resolution_dir(point) for point in SWEEP["points"]]
+
+
+def sweep_runs(wildcards):
+    """The run files of one point of the sweep (its resolution directory)."""
+    res_dir = "/".join(
+        f"{name}~{value}"
+        for name, value in (
+            ("L", wildcards.L),
+            ("N", wildcards.N),
+            ("ngb", wildcards.ngb),
+            ("dt", wildcards.dt),
+            ("sigma", wildcards.sigma),
+        )
+    )
+    return [run_file(scene, res_dir=res_dir) for scene in GRID_CONFIGS.scenes(SWEEP)]

@@ -15,15 +15,24 @@ properties:
     description: the config file of the targets paper_check and model_study
     type: string
 
+  resolution_sweep:
+    description: the config file of the target resolution_sweep
+    type: string
+
   resolution:
     description: the resolution of every run of the study
     type: object
     additionalProperties: false
     required: [n_particles, n_ngb, dt_max, t_max]
     properties:
+      box_length: {$ref: "#/definitions/positive", default: 1.0, description: edge L of the periodic cube}
       n_particles: {type: integer, minimum: 2, description: number of SPH particles N}
       n_ngb: {type: integer, minimum: 1, description: neighbour number N_ngb}
       dt_max: {$ref: "#/definitions/positive", description: largest time step}
+      sigma_rho:
+        description: initial density scatter of every run (noise.sigma_rho); null keeps the glass's own
+        oneOf: [{type: "null"}, {$ref: "#/definitions/positive"}]
+        default: null
       t_max: {$ref: "#/definitions/positive", description: end time of every run}
 
   grid:
@@ -145,8 +154,14 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            T0: {type: number}
-            tau: {type: number}
-            thermostat: {enum: [timescale, scaling, none]}
-            seed: {type: integer}
+            T0:
+              oneOf: [{type: number}, {type: array, minItems: 1, items: {type: number}}]
+            tau:
+              oneOf: [{type: number}, {type: array, minItems: 1, items: {type: number}}]
+            thermostat:
+              oneOf:
+                - {enum: [timescale, scaling, none]}
+                - {type: array, minItems: 1, items: {enum: [timescale, scaling, none]}}
+            seed:
+              oneOf: [{type: integer}, {type: array, minItems: 1, items: {type: integer}}]
         run: {type: object}
