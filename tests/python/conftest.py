@@ -11,11 +11,21 @@ from pathlib import Path
 import pytest
 from workflow_helpers import CONFIGS, run_command_available, snakemake
 
-# Modules first in this order, the others after them as collected. Under pytest-xdist
-# (scripts/run_tests.sh: -n 2 --dist loadfile, each module on one worker) a worker takes
-# test_slurm.py, which mostly waits for the cluster, while the other takes the rest;
-# each worker holds one module in reserve, so a quick one comes third.
-FIRST = ("test_slurm.py", "test_workflow.py", "test_repository_text.py")
+# Modules first in this order, the slowest first (pytest --durations, two workers on
+# 2 cores), the others after them as collected. Under pytest-xdist (scripts/run_tests.sh:
+# -n 2 --dist loadfile, each module on one worker) a worker is given the next module once
+# at most 2 of its tests are left: longest first, so that no long module starts last while
+# the other worker idles. test_slurm.py mostly waits for the cluster and for its local
+# reference runs.
+FIRST = (
+    "test_slurm.py",
+    "test_workflow.py",
+    "test_mpi.py",
+    "test_faults.py",
+    "test_runs.py",
+    "test_engine_physics.py",
+    "test_workflow_code.py",
+)
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

@@ -117,7 +117,9 @@ def test_killed_run_resumes_to_the_same_result(glass_file: Path, tmp_path: Path)
     assert not out.exists(), "a killed run must not leave a file that looks complete"
 
     resumed = spinodal_cli("run", cfg_path, "--ic", glass_file, "--out", out)
-    _, err = resumed.communicate(timeout=120)
+    # Against a hang only: the uninterrupted run takes 5-30 s, but beside the other test
+    # worker and other work on the machine its two threads have taken over 120 s.
+    _, err = resumed.communicate(timeout=600)
     assert resumed.returncode == 0, err
     assert "resuming" in err
     assert not checkpoint_path(out).exists()

@@ -128,8 +128,12 @@ class Study:
         return path
 
     def glass(self) -> str:
+        """The study's glass (rules/glass.smk)."""
         res, seed = self.base["resolution"], self.base["seeds"][0]
-        return f"results/glass/N~{res['n_particles']}/ngb~{res['n_ngb']}/seed~{seed}/glass.nc"
+        return (
+            f"results/glass/L~{_fmt(res.get('box_length', 1.0))}/N~{res['n_particles']}"
+            f"/ngb~{res['n_ngb']}/seed~{seed}/glass.nc"
+        )
 
     def run(self, T0: float) -> str:
         return f"results/runs/{_run_dir(self.base, T0)}/run.nc"
@@ -386,10 +390,12 @@ def test_mpi_run_inside_the_job(local: Future[Path], on_slurm: Path, study: Stud
 
 def _time_rate(config: Path, glass: Path) -> float:
     """Simulated time per second of wall time of the run of ``config`` from ``glass``, over
-    its first CALIBRATION_S of wall time on one thread."""
+    its first CALIBRATION_S of wall time on one thread, as in the run's job (threads.run).
+    The run config's own threads (0: every core) would time another run: on a machine
+    busy with other work, two threads' barriers can make it many times slower."""
     from spinodal.run.simulation import Simulation
 
-    sim = Simulation(config, glass, distributed=False)
+    sim = Simulation(config, glass, threads=1, distributed=False)
     start = time.perf_counter()
     while (wall := time.perf_counter() - start) < CALIBRATION_S:
         sim.advance(sim.time + 0.25)
