@@ -5,7 +5,7 @@
 #   snakemake --cores 2 model_study    # every variant, at T0 = 0.8 -> docs/paper_check/
 #
 # Read by workflow/rules/paper_check.smk (another file: --config paper_check=FILE).
-# Paths: results/paper_check/runs/variant~V/seed~S/T0~X/thermostat~K/tau~Y/t_max~Z/run.nc
+# Paths: results/paper_check/runs/L~L/N~N/variant~V/seed~S/T0~X/thermostat~K/tau~Y/t_max~Z/run.nc
 # (the check and the model study share the runs they have in common); the glass
 # is the study's rule (results/glass/L~1/N~100000/ngb~250/seed~S/glass.nc), made once.
 
@@ -27,6 +27,23 @@ check:
   scenes:
     - {T0: 0.8, couplings: [ST, 1.0e-4, 1.0, 10.0, PT], t_max: 4.0}
     - {T0: 0.6, couplings: [ST, PT], t_max: 2.5}
+
+# The check over the whole grid (target `paper_check_grid`): the paper's h in a small box
+# (N = 400 N_ngb L^3 at N_ngb = 250), every T0 with the couplings of the paper's tables,
+# three glass seeds at T0 = 0.8; set beside the check at L = 1 above to measure the box's
+# effect (docs/paper_check/box_comparison.md). A scene's `seeds` replace `seeds`.
+grid_check:
+  variant: paper
+  box_length: 0.4
+  n_particles: 6400
+  seeds: [1]
+  scenes:
+    - {T0: 0.6, couplings: [ST, 1.0e-4, 10.0, PT], t_max: 3.0}
+    - {T0: 0.7, couplings: [ST, 1.0e-4, 1.0, 10.0, PT], t_max: 3.0}
+    - {T0: 0.8, couplings: [ST, 1.0e-4, 1.0, 10.0, PT], t_max: 4.0, seeds: [1, 2, 3]}
+    - {T0: 0.9, couplings: [ST, 1.0e-4, 1.0, 10.0, PT], t_max: 5.0}
+    - {T0: 1.0, couplings: [ST], t_max: 5.0}
+    - {T0: 1.0, couplings: [10.0, PT], t_max: 12.0}
 
 # The controlled study: one model choice varied at a time (sph and noise keys of
 # docs/config.md), each run for these scenes and seeds (ST to t = 1.5 for the

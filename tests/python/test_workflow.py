@@ -103,9 +103,10 @@ def _planned_outputs(text: str) -> dict[str, list[str]]:
 
 def test_only_publishing_writes_into_docs(tmp_path: Path) -> None:
     """Every rule writes under results/; the generated pages (study, accuracy, paper
-    check, model study, resolution sweep) go to docs/ only by the publishing targets
-    (rules/docs.smk)."""
-    targets = ("all", "accuracy", "paper_check", "model_study", "study_page", "resolution_page")
+    check, model study, the check over the grid, resolution sweep) go to docs/ only by
+    the publishing targets (rules/docs.smk)."""
+    targets = ("all", "accuracy", "paper_check", "model_study", "paper_check_grid")
+    targets += ("study_page", "resolution_page")
     proc = snakemake(tmp_path, CONFIGS / "test.yaml", "--dry-run", *targets)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     outputs = _planned_outputs(proc.stdout)
@@ -121,6 +122,7 @@ def test_only_publishing_writes_into_docs(tmp_path: Path) -> None:
     docs = set(into_docs["publish_page"])
     assert {"docs/study/fig1.png", "docs/study/table2.md", "docs/accuracy/index.md"} <= docs
     assert {"docs/paper_check/paper_check.md", "docs/paper_check/model_study.md"} <= docs
+    assert "docs/paper_check/box_comparison.md" in docs
     assert "docs/resolution/frontier.png" in docs
     assert all(f.startswith("results/") for r, fs in published.items() if r != "publish_page"
                for f in fs)  # fmt: skip
@@ -391,7 +393,7 @@ def test_dry_run_paper_check(tmp_path: Path) -> None:
     assert not {"paper_check", "model_study", "paper_check_run"} & set(in_all)
     # The generated run configurations: the paper's resolution, the scene's t_max and
     # the variant's settings on top of the common ones.
-    base = f"results/paper_check/runs/variant~{pc['check']['variant']}/seed~1"
+    base = f"results/paper_check/runs/L~1/N~100000/variant~{pc['check']['variant']}/seed~1"
     target = f"{base}/T0~0.8/thermostat~none/tau~inf/t_max~4/config.yaml"
     proc = snakemake(tmp_path, CONFIGS / "config.yaml", "--cores", "1", target)
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -402,6 +404,26 @@ def test_dry_run_paper_check(tmp_path: Path) -> None:
     for section, values in variant.items():
         for key, value in values.items():
             assert getattr(getattr(cfg, section), key) == value
+
+
+def test_dry_run_paper_check_grid(tmp_path: Path) -> None:
+    """`paper_check_grid`: the small box's glasses (one per seed) and runs, a scene's own
+    seeds replacing the part's, its table and the box comparison; not in `all`."""
+    pc = yaml.safe_load((CONFIGS / "paper_check.yaml").read_text())
+    block = pc["grid_check"]
+    box, N = block["box_length"], block["n_particles"]
+    assert math.isclose(N, 400 * pc["n_ngb"] * box**3)  # the paper's h
+    runs = sum(len(s.get("seeds", block["seeds"])) * len(s["couplings"]) for s in block["scenes"])
+    seeds = {seed for s in block["scenes"] for seed in s.get("seeds", block["seeds"])}
+    counts = job_counts(tmp_path, CONFIGS / "config.yaml", "paper_check_grid")
+    assert counts == {
+        "glass": len(seeds), "paper_check_run_config": runs, "paper_check_run": runs,
+        "paper_check_reduce": 1, "paper_check_table": 1, "paper_check_grid": 1,
+        "total": 2 * runs + len(seeds) + 3,
+    }  # fmt: skip
+    assert len(seeds) > 1 and "paper_check_grid" not in job_counts(
+        tmp_path, CONFIGS / "config.yaml", "all"
+    )
 
 
 def test_tiny_paper_check_end_to_end(tmp_path: Path) -> None:

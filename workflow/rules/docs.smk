@@ -8,8 +8,9 @@
 #   snakemake --cores 2 publish_accuracy       # docs/accuracy/ (runs `accuracy` if needed)
 #   snakemake --cores 2 publish_paper_check    # docs/paper_check/ (hours at paper scale)
 #   snakemake --cores 2 publish_model_study    # docs/paper_check/model_study.md
+#   snakemake --cores 2 publish_paper_check_grid  # docs/paper_check/grid_check.md, box_comparison.md
 #   snakemake --cores 2 publish_resolution     # docs/resolution/: the resolution sweep
-#   snakemake --cores 2 publish_docs           # all five
+#   snakemake --cores 2 publish_docs           # all six
 
 STUDY_PAGE = f"{PAGES}/study"
 
@@ -37,6 +38,7 @@ DOC_PAGES = {
     "accuracy": published(rules.accuracy.output),
     "paper_check": published(rules.paper_check.output),
     "model_study": published(rules.model_study.output),
+    "paper_check_grid": published(rules.paper_check_grid.output),
     "resolution": published(rules.resolution_page.output),
 }
 

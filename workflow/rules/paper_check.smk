@@ -6,12 +6,14 @@
 
 rule paper_check_run_config:
     output:
-        f"{PC_DIR}/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/config.yaml",
+        f"{PC_DIR}/runs/L~{{L}}/N~{{N}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/config.yaml",
     wildcard_constraints:
+        L=r"[0-9.]+",
+        N=r"\d+",
         seed=r"\d+",
         thermostat="timescale|scaling|none",
     log:
-        f"results/logs/paper_check/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.config.log",
+        f"results/logs/paper_check/runs/L~{{L}}/N~{{N}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.config.log",
     params:
         yaml=pc_run_config_yaml,
     localrule: True
@@ -23,15 +25,17 @@ rule paper_check_run_config:
 
 rule paper_check_run:
     input:
-        config=f"{PC_DIR}/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/config.yaml",
-        glass=PC_GLASS,
+        config=f"{PC_DIR}/runs/L~{{L}}/N~{{N}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/config.yaml",
+        glass=pc_glass,
     output:
-        f"{PC_DIR}/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/run.nc",
+        f"{PC_DIR}/runs/L~{{L}}/N~{{N}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}/run.nc",
     log:
-        f"results/logs/paper_check/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.log",
+        f"results/logs/paper_check/runs/L~{{L}}/N~{{N}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.log",
     benchmark:
-        f"results/benchmarks/paper_check/runs/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.tsv"
+        f"results/benchmarks/paper_check/runs/L~{{L}}/N~{{N}}/variant~{{variant}}/seed~{{seed}}/T0~{{T0}}/thermostat~{{thermostat}}/tau~{{tau}}/t_max~{{t_max}}.tsv"
     wildcard_constraints:
+        L=r"[0-9.]+",
+        N=r"\d+",
         seed=r"\d+",
         thermostat="timescale|scaling|none",
     params:
@@ -51,7 +55,7 @@ rule paper_check_reduce:
     output:
         f"{PC_DIR}/{{part}}/variant~{{variant}}/study.nc",
     wildcard_constraints:
-        part="check|model_study",
+        part="|".join(PC_PARTS),
     params:
         code=command_code("spinodal.analysis.study"),
     log:
@@ -70,7 +74,7 @@ rule paper_check_table:
         md=f"{PC_DIR}/{{part}}/variant~{{variant}}/paper_check.md",
         csv=f"{PC_DIR}/{{part}}/variant~{{variant}}/paper_check.csv",
     wildcard_constraints:
-        part="check|model_study",
+        part="|".join(PC_PARTS),
     params:
         code=module_code("spinodal.validation.paper_check"),
     log:
@@ -144,3 +148,31 @@ rule model_study:
     shell:
         "python -m spinodal.validation.paper_check --combine {params.variants}"
         " --variants-config {params.config} --out {output} > {log} 2>&1"
+
+
+# The check over the whole grid in a small box at the paper's h (`grid_check` of
+# config/paper_check.yaml), with the box comparison against the check at L = 1 as
+# published (PC_PUBLISHED_CHECK).
+rule paper_check_grid:
+    input:
+        table=f"{PC_DIR}/grid_check/variant~{PC_GRID_CHECK}/paper_check.md",
+        csv=f"{PC_DIR}/grid_check/variant~{PC_GRID_CHECK}/paper_check.csv",
+        reference=PC_PUBLISHED_CHECK,
+    output:
+        table=f"{PC_DOCS}/grid_check.md",
+        csv=f"{PC_DOCS}/grid_check.csv",
+        boxes=f"{PC_DOCS}/box_comparison.md",
+    params:
+        code=module_code("spinodal.validation.box_comparison"),
+        small_box=pc_resolution("grid_check")[0],
+        large_box=pc_resolution("check")[0],
+    log:
+        "results/logs/paper_check/grid_check.log",
+    localrule: True
+    conda:
+        "../envs/spinodal.yaml"
+    shell:
+        "(cp {input.table} {output.table} && cp {input.csv} {output.csv}"
+        " && python -m spinodal.validation.box_comparison --small {input.csv}"
+        " --large {input.reference} --small-box {params.small_box}"
+        " --large-box {params.large_box} --out {output.boxes}) > {log} 2>&1"
