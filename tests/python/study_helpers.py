@@ -22,6 +22,7 @@ def synthetic_run(
     interval: float = 0.05,
     n: int = 200,
     snapshots: tuple[float, ...] = (),
+    cpu_time_s: float | None = None,
 ) -> Path:
     """A run file with plausible curves: demixing at t_sep, slow runs with a dip in rho_l."""
     rng = np.random.default_rng(seed + int(100 * T0) + len(kind))
@@ -85,6 +86,8 @@ def synthetic_run(
         "git_commit": "abc123",
         "wall_time_s": 1.5,
     }
+    if cpu_time_s is not None:  # else a run file that does not record it
+        attrs["cpu_time_s"] = cpu_time_s
     write_run_file(
         path,
         times=t,

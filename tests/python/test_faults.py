@@ -449,7 +449,7 @@ def test_read_only_output_directory_is_refused_chmod(
 
 # The parts of study.nc that are not physics: wall-clock times, and the run attributes
 # (which hold them, with the host and creation time).
-NOT_PHYSICS = ("wall_time", "wall_time_s", "run_attrs")
+NOT_PHYSICS = ("wall_time", "wall_time_s", "cpu_time_s", "run_attrs")
 
 
 def _snakemake(workdir: Path, configfile: Path, *args: str) -> list[str]:

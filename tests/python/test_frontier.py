@@ -11,7 +11,6 @@ import xarray as xr
 from test_fidelity import _paper_like_table, _set
 
 from spinodal.paper.frontier import (
-    benchmark_file,
     core_hours,
     cpu_hours,
     frontier_markdown,
@@ -58,14 +57,17 @@ def test_the_markdown_has_every_point() -> None:
     assert text.count("**26 of 26**") == 2
 
 
-def test_cpu_hours_come_from_the_runs_benchmark_files(tmp_path) -> None:
-    runs = [tmp_path / f"results/runs/L~1/T0~{T0}/run.nc" for T0 in (0.6, 0.8)]
-    for run, cpu in zip(runs, (1800.0, 5400.0), strict=True):
-        tsv = benchmark_file(str(run))
-        assert tsv == tmp_path / "results/benchmarks/runs/L~1" / run.parent.name / "run.tsv"
-        tsv.parent.mkdir(parents=True)
-        tsv.write_text(f"s\tcpu_time\n9999.0\t{cpu}\n")
-    ds = xr.Dataset({"run_path": (("T0",), np.array([str(r) for r in runs], dtype=object))})
-    assert math.isclose(cpu_hours(ds), 2.0)
-    benchmark_file(str(runs[0])).unlink()
+def test_cpu_hours_are_the_sum_of_the_runs_cpu_time() -> None:
+    cpu = np.array([[1800.0, 5400.0, np.nan]])  # the third point has no run
+    exists = np.array([[True, True, False]])
+    ds = xr.Dataset(
+        {
+            "cpu_time_s": (("T0", "tau"), cpu),
+            "run_exists": (("T0", "tau"), exists),
+        }
+    )
+    assert math.isclose(cpu_hours(ds), (1800.0 + 5400.0) / 3600.0)
+    # A run that does not record its CPU time (an older run file) makes the sum unknown.
+    ds["cpu_time_s"][0, 0] = np.nan
     assert math.isnan(cpu_hours(ds))
+    assert math.isnan(cpu_hours(ds.drop_vars("cpu_time_s")))

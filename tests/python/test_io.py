@@ -434,7 +434,7 @@ def _checkout_commit() -> str:
 
 
 def test_provenance() -> None:
-    info = provenance("threads: 0\n", {"flags": "-O2"}, 3.0, 4, ranks=2)
+    info = provenance("threads: 0\n", {"flags": "-O2"}, 3.0, 4, ranks=2, cpu_time_s=9.0)
     assert info["spinodal_version"] == __version__
     # Without the engine's commit, the checkout's (the package is imported from it).
     assert info["git_commit"] == _checkout_commit()
@@ -444,6 +444,7 @@ def test_provenance() -> None:
     assert info["engine_flags"] == "-O2"
     assert info["config_yaml"] == "threads: 0\n"
     assert (info["wall_time_s"], info["threads"], info["ranks"]) == (3.0, 4, 2)
+    assert info["cpu_time_s"] == 9.0 and np.isnan(built["cpu_time_s"])
     assert isinstance(info["hostname"], str) and info["hostname"]
     created = datetime.datetime.fromisoformat(info["created"])
     assert created.utcoffset() == datetime.timedelta(0)

@@ -6,6 +6,7 @@ minute on two cores.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -14,10 +15,13 @@ import xarray as xr
 import yaml
 from cli_helpers import spinodal_cli, stop_after_checkpoint
 
+from spinodal.config.model import RunConfig
+from spinodal.ic.conditions import InitialConditions
 from spinodal.ic.files import read_initial_conditions, write_initial_conditions
 from spinodal.ic.glass import make_glass
-from spinodal.run.checkpoint import checkpoint_path
+from spinodal.run.checkpoint import Checkpoint, checkpoint_path
 from spinodal.run.driver import Run
+from spinodal.run.simulation import resolve_config
 
 N_SMALL = 600
 NGB = 50
@@ -100,6 +104,22 @@ def test_quench_with_each_thermostat(glass_file: Path, tmp_path: Path, thermosta
     assert np.all(ds.rho.values > 0) and ds.pos.shape == (2, N_SMALL, 3)
 
 
+def test_a_run_records_its_cpu_time(glass_file: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run.nc"
+    run = Run(small_config(threads=1), glass_file, out)
+    before = time.process_time()
+    run.execute()
+    spent = time.process_time() - before  # by this process, in the run and around it
+    with xr.open_dataset(out) as ds:
+        cpu, wall, threads = (ds.attrs[k] for k in ("cpu_time_s", "wall_time_s", "threads"))
+    assert threads == 1
+    # The advancing is most of the run; the rest (lock, file) is small.
+    assert 0.5 * spent <= cpu <= spent
+    # One thread: no more CPU than wall time. No lower bound against the wall time: beside
+    # other work a niced test gets a fraction of a core.
+    assert 0.0 < cpu <= 1.5 * wall * threads
+
+
 def test_killed_run_resumes_to_the_same_result(glass_file: Path, tmp_path: Path) -> None:
     cfg = small_config(
         time={"dt_max": 5e-4, "t_max": 0.5},
@@ -115,6 +135,10 @@ def test_killed_run_resumes_to_the_same_result(glass_file: Path, tmp_path: Path)
     out = tmp_path / "killed.nc"
     stop_after_checkpoint(spinodal_cli("run", cfg_path, "--ic", glass_file, "--out", out), out)
     assert not out.exists(), "a killed run must not leave a file that looks complete"
+    config, ic = resolve_config(cfg_path), read_initial_conditions(glass_file)
+    saved = Checkpoint.load(checkpoint_path(out), config, ic)
+    assert saved is not None and 0.0 < saved.cpu < np.inf
+    _assert_a_checkpoint_without_cpu_time_loads_as_nan(checkpoint_path(out), config, ic)
 
     resumed = spinodal_cli("run", cfg_path, "--ic", glass_file, "--out", out)
     # Against a hang only: the uninterrupted run takes 5-30 s, but beside the other test
@@ -128,6 +152,20 @@ def test_killed_run_resumes_to_the_same_result(glass_file: Path, tmp_path: Path)
         np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
     np.testing.assert_array_equal(a.density_histogram.values, b.density_histogram.values)
     np.testing.assert_array_equal(a.pos.values, b.pos.values)
+    # The resumed run's CPU time includes the part before the interruption.
+    assert b.attrs["cpu_time_s"] > saved.cpu and b.attrs["wall_time_s"] > saved.wall
+    assert a.attrs["cpu_time_s"] > 0.0
+
+
+def _assert_a_checkpoint_without_cpu_time_loads_as_nan(
+    path: Path, config: RunConfig, ic: InitialConditions
+) -> None:
+    old = path.with_name("old." + path.name)
+    with np.load(path) as z:
+        np.savez(old, **{k: z[k] for k in z.files if k != "cpu"})
+    saved = Checkpoint.load(old, config, ic)
+    assert saved is not None and np.isnan(saved.cpu) and saved.wall > 0.0
+    old.unlink()
 
 
 def test_bad_config_is_refused_before_any_work(glass_file: Path, tmp_path: Path) -> None:

@@ -39,7 +39,7 @@ STATE = "/tmp/spinodal-slurm-test"
 CANNOT_RUN = 77  # scripts/slurm_cluster.sh: this machine cannot run the cluster
 STUDY = "results/study.nc"
 # Variables that hold the wall clock or the host, not the physics.
-VOLATILE = {"wall_time", "wall_time_s", "run_attrs"}
+VOLATILE = {"wall_time", "wall_time_s", "cpu_time_s", "run_attrs"}
 # The run killed at its time limit. SLURM's shortest limit is 1 minute, and slurmctld
 # enforces limits in a check every 30 s: the kill comes 60-90 s into the job. The run's
 # length is sized from its step rate, measured on this machine just before it is submitted:

@@ -58,7 +58,7 @@ def test_reduce_holes_seeds_and_lengths(tmp_path: Path) -> None:
     """A missing grid point is NaN; runs of two lengths share a grid; seeds make a dim."""
     paths = [
         synthetic_run(tmp_path / "a.nc", 0.6, "none", t_max=1.0),
-        synthetic_run(tmp_path / "b.nc", 0.8, "scaling", t_max=2.0),
+        synthetic_run(tmp_path / "b.nc", 0.8, "scaling", t_max=2.0, cpu_time_s=2.5),
         synthetic_run(tmp_path / "c.nc", 0.8, "scaling", seed=2, t_max=2.0),
     ]
     ds = reduce_runs(paths, tmp_path / "study.nc")
@@ -70,6 +70,11 @@ def test_reduce_holes_seeds_and_lengths(tmp_path: Path) -> None:
     pt = ds.E_tot.sel(T0=0.6, tau=np.inf, seed=1)
     assert np.isfinite(pt.sel(t=slice(0, 1.0))).all() and np.isnan(pt.sel(t=slice(1.01, 3))).all()
     assert ds.run_path.sel(T0=0.6, tau=0.0, seed=1).item() == ""
+    # Each run's CPU time; NaN for a run file without it and where no run is.
+    cpu = ds.cpu_time_s.sel(T0=0.8, tau=0.0)
+    assert cpu.sel(seed=1).item() == 2.5 and np.isnan(cpu.sel(seed=2).item())
+    assert np.isnan(ds.cpu_time_s.sel(T0=0.6, tau=0.0, seed=1).item())
+    assert "cpu_time_s" not in ds.attrs and ds.cpu_time_s.attrs["units"] == "s"
 
 
 def test_reduce_refuses_inconsistent_runs(tmp_path: Path) -> None:

@@ -27,7 +27,7 @@ N = 800
 NGB = 50
 # What a run file may hold that the machine, not the physics, decides.
 MACHINE_VARIABLES = ("wall_time",)
-MACHINE_ATTRS = ("wall_time_s", "threads", "created", "config_yaml")
+MACHINE_ATTRS = ("wall_time_s", "cpu_time_s", "threads", "created", "config_yaml")
 
 
 @pytest.fixture(scope="module")

@@ -16,9 +16,10 @@ the run files of a study and writes one netCDF file with
   run, or a time after a shorter run ended, holds NaN (integer counts are stored as
   integers with ``_FillValue = -1`` and read back as floats with NaN);
 - the provenance of every run: ``run_exists``, ``run_path``, ``config_yaml``,
-  ``wall_time_s`` and ``run_attrs`` (all global attributes of the run file as a JSON
-  object) on the grid dims; attributes shared by every run (resolution, version,
-  compiler flags, ...) are also global attributes of the study.
+  ``wall_time_s``, ``cpu_time_s`` (NaN for a run file that does not record it) and
+  ``run_attrs`` (all global attributes of the run file as a JSON object) on the grid dims;
+  attributes shared by every run (resolution, version, compiler flags, ...) are also
+  global attributes of the study.
 
 Runs are aligned on one time grid: all runs must share the output interval (checked,
 with an error naming the runs otherwise) and their times are mapped to integer
@@ -64,6 +65,7 @@ _PER_RUN_ATTRS = {
     "created",
     "hostname",
     "wall_time_s",
+    "cpu_time_s",
     "T0",
     "tau",
     "thermostat_kind",
@@ -393,12 +395,14 @@ def _diagnostic_vars(
 
 
 def _run_vars(runs: list[_Run], grid: _Grid) -> dict[str, Any]:
-    """Per grid point: whether a run exists, its file, configuration, attributes, wall time."""
+    """Per grid point: whether a run exists, its file, configuration, attributes, wall and
+    CPU time."""
     exists = np.zeros(grid.shape, dtype=bool)
     paths = np.full(grid.shape, "", dtype=object)
     configs = np.full(grid.shape, "", dtype=object)
     attrs_json = np.full(grid.shape, "", dtype=object)
     wall = np.full(grid.shape, np.nan)
+    cpu = np.full(grid.shape, np.nan)
     for r in runs:
         c = grid.cell(r)
         exists[c] = True
@@ -408,6 +412,7 @@ def _run_vars(runs: list[_Run], grid: _Grid) -> dict[str, Any]:
             {k: _json_value(v) for k, v in r.ds.attrs.items()}, sort_keys=True
         )
         wall[c] = float(r.ds.attrs.get("wall_time_s", np.nan))
+        cpu[c] = float(r.ds.attrs.get("cpu_time_s", np.nan))
     dims = grid.dims
     return {
         "run_exists": (dims, exists, {"long_name": "a run exists at this point"}),
@@ -419,6 +424,11 @@ def _run_vars(runs: list[_Run], grid: _Grid) -> dict[str, Any]:
             {"long_name": "global attributes (provenance) of the run file, as JSON"},
         ),
         "wall_time_s": (dims, wall, {"units": "s", "long_name": "run wall time"}),
+        "cpu_time_s": (
+            dims,
+            cpu,
+            {"units": "s", "long_name": "run CPU time (process, every thread and rank)"},
+        ),
     }
 
 

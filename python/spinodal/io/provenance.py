@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime
+import math
 import socket
 import subprocess
 from collections.abc import Mapping
@@ -19,6 +20,7 @@ def provenance(
     wall_time_s: float,
     threads: int,
     ranks: int = 1,
+    cpu_time_s: float = math.nan,
 ) -> dict[str, str | float | int]:
     """Global attributes recording how a run file was made.
 
@@ -26,7 +28,8 @@ def provenance(
     ``-dirty`` appended when tracked files are modified, or ``"unknown"``: the one the
     engine was built from when ``engine_info`` has it, see :mod:`spinodal.engine.identity`),
     ``engine_<key>`` for each item of ``engine_info`` (id, source_hash, compiler, ...),
-    ``config_yaml``, ``wall_time_s``, ``threads``, ``ranks``, ``hostname`` and
+    ``config_yaml``, ``wall_time_s``, ``cpu_time_s`` (the CPU time of the run's processes,
+    every thread and rank; NaN when unknown), ``threads``, ``ranks``, ``hostname`` and
     ``created`` (ISO 8601, UTC).
     """
     info: dict[str, str | float | int] = {
@@ -39,6 +42,7 @@ def provenance(
         {
             "config_yaml": config_yaml,
             "wall_time_s": float(wall_time_s),
+            "cpu_time_s": float(cpu_time_s),
             "threads": int(threads),
             "ranks": int(ranks),
             "hostname": socket.gethostname(),

@@ -4,10 +4,11 @@ Each point of the sweep (config/resolution_sweep.yaml, target ``resolution_sweep
 study of the couplings the fidelity score reads (ST, τ = 10⁻⁴, 1, 10 and PT at every T0)
 at one resolution: box L, N, N_ngb, Δt_max. For each point this module gives the score
 (:mod:`spinodal.paper.fidelity`), a few of its numbers beside the paper's, and its cost
-in core-hours (each run's wall time times its threads, as the study dataset records
-them) and in CPU hours (Snakemake's benchmark files of the runs; the one that holds when
-other work shares the cores); the glass is not counted. The figure plots the score
-against the CPU hours (core-hours where those are missing).
+in core-hours (each run's wall time times its threads) and in CPU hours (each run's own
+process CPU time, every thread and rank, ``cpu_time_s`` of the study dataset; the one that
+holds when other work shares the cores, where wall time × threads counts the waiting
+too); the glass is not counted. The figure plots the score against the CPU hours
+(core-hours where those are missing).
 
 ``python -m spinodal.paper.frontier STUDY.nc ... --out frontier.csv`` writes the table
 (CSV and Markdown) and the figure (PNG and PDF) beside it.
@@ -33,6 +34,7 @@ from spinodal.paper.fidelity import fidelity_rows, score
 
 __all__ = [
     "core_hours",
+    "cpu_hours",
     "frontier_figure",
     "frontier_markdown",
     "frontier_table",
@@ -51,29 +53,16 @@ SHOWN = {
 }
 
 
-def benchmark_file(run_path: str) -> Path:
-    """The Snakemake benchmark file of a study run: results/benchmarks/runs/.../run.tsv."""
-    path = Path(run_path)
-    parts = list(path.parts)
-    if "runs" not in parts:
-        raise ValueError(f"{run_path}: not a run of the workflow (no runs/ directory)")
-    k = len(parts) - 1 - parts[::-1].index("runs")
-    return Path(*parts[:k], "benchmarks", *parts[k:]).with_name("run.tsv")
-
-
 def cpu_hours(ds: xr.Dataset) -> float:
-    """Sum over the study's runs of the CPU time Snakemake measured (its benchmark files
-    beside results/runs/, column ``cpu_time``), in hours; NaN if any file is missing.
-    Unlike wall time it holds when other work shares the cores."""
-    total = 0.0
-    for run_path in np.asarray(ds["run_path"].values, dtype=object).ravel():
-        if not isinstance(run_path, str) or not run_path:
-            continue
-        tsv = benchmark_file(run_path)
-        if not tsv.is_file():
-            return math.nan
-        total += float(pd.read_csv(tsv, sep="\t")["cpu_time"].iloc[-1])
-    return total / 3600.0
+    """Sum over the study's runs of their CPU time (``cpu_time_s``), in hours; NaN if any
+    run lacks it (run files written before runs recorded it). Unlike wall time it holds
+    when other work shares the cores."""
+    if "cpu_time_s" not in ds:
+        return math.nan
+    cpu = np.asarray(ds["cpu_time_s"].values, dtype=float)
+    if "run_exists" in ds:
+        cpu = cpu[np.asarray(ds["run_exists"].values, dtype=bool)]
+    return float(np.sum(cpu) / 3600.0)
 
 
 def core_hours(ds: xr.Dataset) -> float:

@@ -1,7 +1,8 @@
 """Checkpoints: a run's whole state in ``RUN.nc.checkpoint.npz``, to resume it to the bit.
 
 A checkpoint holds every engine array in its internal order (across MPI ranks gathered in
-id order, so that it resumes on any number of ranks), the clock, the record so far
+id order, so that it resumes on any number of ranks), the clock, the wall and CPU time
+spent so far (``wall``, ``cpu``), the record so far
 (:class:`spinodal.run.record.Record`), and what it was made from: the configuration, a
 fingerprint of the initial conditions and the engine's identity. A checkpoint that
 differs from the run in any of these is refused, naming what differs.
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +59,7 @@ def write_checkpoint(
     record: Record,
     next_stop: int,
     wall: float,
+    cpu: float,
     ic: InitialConditions,
     root: bool,
 ) -> None:
@@ -68,6 +71,7 @@ def write_checkpoint(
     arrays.update(record.arrays())
     arrays["next_stop"] = next_stop
     arrays["wall"] = wall
+    arrays["cpu"] = cpu
     arrays["config_yaml"] = record.config.to_yaml()
     arrays["ic_fingerprint"] = fingerprint(ic)
     arrays["engine_identity"] = json.dumps(identity.engine_identity(), sort_keys=True)
@@ -77,13 +81,23 @@ def write_checkpoint(
 
 
 class Checkpoint:
-    """A checkpoint read back: the engine state, the record's arrays, where to go on."""
+    """A checkpoint read back: the engine state, the record's arrays, where to go on, and
+    the wall and CPU time spent so far (``cpu`` NaN in a checkpoint that lacks it, so that
+    the run's total is NaN rather than too small)."""
 
-    def __init__(self, engine: dict[str, Any], record: dict[str, Any], next_stop: int, wall: float):
+    def __init__(
+        self,
+        engine: dict[str, Any],
+        record: dict[str, Any],
+        next_stop: int,
+        wall: float,
+        cpu: float = math.nan,
+    ) -> None:
         self.engine = engine
         self.record = record
         self.next_stop = next_stop
         self.wall = wall
+        self.cpu = cpu
 
     @classmethod
     def load(cls, path: Path, config: RunConfig, ic: InitialConditions) -> Checkpoint | None:
@@ -101,7 +115,8 @@ class Checkpoint:
             record = {
                 k: z[k] for k in z.files if k.startswith(("diag/", "snap/")) or k == "histograms"
             }
-            return cls(engine, record, int(z["next_stop"]), float(z["wall"]))
+            cpu = float(z["cpu"]) if "cpu" in z.files else math.nan
+            return cls(engine, record, int(z["next_stop"]), float(z["wall"]), cpu)
 
 
 def differences(z: Any, config: RunConfig, ic: InitialConditions) -> list[str]:

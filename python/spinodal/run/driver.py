@@ -12,6 +12,13 @@ uninterrupted one to the bit on the same machine and thread count, because the e
 state is restored exactly and the step sequence does not depend on where the run was
 stopped.
 
+The run file records the run's cost: ``wall_time_s``, the wall time spent advancing, and
+``cpu_time_s``, the CPU time of the process meanwhile (:func:`time.process_time`, which
+counts every thread, so the engine's OpenMP threads too; across MPI ranks the sum over the
+ranks). Both are carried across checkpoints, so a resumed run reports the whole run's. The
+CPU time holds when other work shares the cores, where the wall time does not; a
+checkpoint that does not record it makes it NaN.
+
 Under ``mpirun -n R`` (:mod:`spinodal.engine.mpi`) the run spans the R ranks: every rank
 runs this driver, the engine keeps them in step, fields are gathered to rank 0 in
 particle-id order, and rank 0 alone holds the output's lock and writes the checkpoints
@@ -110,22 +117,22 @@ class Run:
         if self.distributed and self.root:
             self._say(f"{sim.ranks} MPI ranks")
         record = Record(self.config)
-        next_stop, wall_before = 0, 0.0
+        next_stop, wall_before, cpu_before = 0, 0.0, 0.0
         ic = self.simulation.initial_conditions
         saved = None if self.restart else Checkpoint.load(self.checkpoint, self.config, ic)
         if saved is not None:
             load_state(sim, saved.engine)
             record.restore(saved.record)
-            next_stop, wall_before = saved.next_stop, saved.wall
+            next_stop, wall_before, cpu_before = saved.next_stop, saved.wall, saved.cpu
             if self.root:
                 self._say(f"resuming {self.out} at t = {sim.time:.6g}")
         old_handlers = self._install_signal_handlers()
         try:
-            wall = self._advance(sim, record, next_stop, wall_before)
+            wall, cpu = self._advance(sim, record, next_stop, wall_before, cpu_before)
             if not self.root:
                 return self.out
             try:
-                record.write(self.out, sim, wall, ic, self.simulation.noise)
+                record.write(self.out, sim, wall, cpu, ic, self.simulation.noise)
             except OSError:
                 if self.distributed:  # the other ranks are gone: no state to gather
                     raise
@@ -133,7 +140,7 @@ class Run:
                 # after space returns only writes the run file; else the last checkpoint
                 # stays as it was (atomic_output).
                 with contextlib.suppress(OSError):
-                    self._checkpoint(sim, record, len(record.stops), wall)
+                    self._checkpoint(sim, record, len(record.stops), wall, cpu)
                 raise
         finally:
             self._restore_signal_handlers(old_handlers)
@@ -142,11 +149,22 @@ class Run:
         return self.out
 
     def _advance(
-        self, sim: EngineSimulation, record: Record, next_stop: int, wall_before: float
-    ) -> float:
+        self,
+        sim: EngineSimulation,
+        record: Record,
+        next_stop: int,
+        wall_before: float,
+        cpu_before: float,
+    ) -> tuple[float, float]:
         """Advance through the stops from ``next_stop``, recording at each; checkpoint on
-        the wall-time interval and on a signal. Returns the run's wall time."""
+        the wall-time interval and on a signal. Returns the run's wall time and CPU time
+        (each including ``*_before``, the part before a resume)."""
+        cpu_start = time.process_time()
         start = last_ckpt = last_progress = time.perf_counter()
+
+        def cpu() -> float:  # collective across ranks
+            return cpu_before + sim.allreduce([time.process_time() - cpu_start], "sum")[0]
+
         t_start, t_max = sim.time, self.config.time.t_max
         for k in range(next_stop, len(record.stops)):
             stop = float(record.stops[k])
@@ -156,20 +174,22 @@ class Run:
                 wall = wall_before + now - start
                 # Across ranks, what one rank decides every rank does (any_rank).
                 if sim.any_rank(self._stop_signal is not None):
-                    self._checkpoint(sim, record, k, wall)
+                    self._checkpoint(sim, record, k, wall, cpu())
                     raise RunInterrupted(self._stop_signal or signal.SIGTERM, self.checkpoint)
                 if self.root and now - last_progress >= PROGRESS_INTERVAL_S:
                     self._progress(sim, t_start, t_max, wall, now - start)
                     last_progress = now
                 if sim.any_rank(now - last_ckpt >= self.config.checkpoint.interval_wall_s):
-                    self._checkpoint(sim, record, k, wall)
+                    self._checkpoint(sim, record, k, wall, cpu())
                     last_ckpt = now
             record.record(sim, stop, wall_before + time.perf_counter() - start, self.root)
-        return wall_before + time.perf_counter() - start
+        return wall_before + time.perf_counter() - start, cpu()
 
-    def _checkpoint(self, sim: EngineSimulation, record: Record, k: int, wall: float) -> None:
+    def _checkpoint(
+        self, sim: EngineSimulation, record: Record, k: int, wall: float, cpu: float
+    ) -> None:
         ic = self.simulation.initial_conditions
-        write_checkpoint(self.checkpoint, sim, record, k, wall, ic, self.root)
+        write_checkpoint(self.checkpoint, sim, record, k, wall, cpu, ic, self.root)
 
     def _progress(
         self, sim: EngineSimulation, t_start: float, t_max: float, wall: float, wall_now: float

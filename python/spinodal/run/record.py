@@ -161,10 +161,12 @@ class Record:
         out: Path,
         sim: EngineSimulation,
         wall: float,
+        cpu: float,
         ic: InitialConditions,
         noise: NoiseRecord | None,
     ) -> None:
-        """Write the run file ``out`` (rank 0), atomically."""
+        """Write the run file ``out`` (rank 0), atomically; ``wall`` and ``cpu`` are the
+        run's wall and CPU time in seconds."""
         n_snap = len(self.snapshots["pos"])
         snapshots: dict[str, np.ndarray] = {}
         if n_snap:
@@ -179,7 +181,7 @@ class Record:
             histograms=np.asarray(self.histograms),
             snapshot_times=self.snapshot_times[:n_snap],
             snapshots=snapshots,
-            attrs=run_attributes(self.config, sim, wall, ic, noise),
+            attrs=run_attributes(self.config, sim, wall, cpu, ic, noise),
         )
 
 
@@ -187,6 +189,7 @@ def run_attributes(
     cfg: RunConfig,
     sim: EngineSimulation,
     wall: float,
+    cpu: float,
     ic: InitialConditions,
     noise: NoiseRecord | None,
 ) -> dict[str, Any]:
@@ -197,6 +200,7 @@ def run_attributes(
         wall,
         threads=cfg.threads or max_threads(),
         ranks=sim.ranks,
+        cpu_time_s=cpu,
     )
     T0 = cfg.quench.T0 if cfg.quench is not None else cfg.thermostat.T0
     if noise is not None:
