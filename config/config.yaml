@@ -20,6 +20,9 @@ grid:
   st: true               # scaling thermostat runs (tau = 0)
 
 seeds: [1]               # glass seeds (replicas); one glass per resolution and seed
+# Three glass seeds at the figures' T0: there one seed's t2 and power-law beta lie outside
+# the other two's (docs/study.md), and the score's tolerance grows by the seeds' spread.
+seeds_by_T0: {0.8: [1, 2, 3]}
 
 physics:
   kappa0: 0.05           # conduction coefficient (kappa = kappa0 rho)

@@ -39,6 +39,13 @@ def test_couplings_and_scenes() -> None:
     assert len(scenes) == 2 * len(T0s) * (len(taus) + 2)
     assert {"seed": 2, "T0": grid.fmt(T0s[-1]), "thermostat": "none", "tau": "inf"} in scenes
     assert scenes == sorted(scenes, key=lambda s: s["seed"])  # seed by seed
+    # More seeds at one T0: that T0's runs for each of its seeds, the others for `seeds`.
+    study = _study(seeds=[1], seeds_by_T0={T0s[0]: [1, 2, 3]})
+    scenes = grid.scenes(study)
+    assert len(scenes) == (len(T0s) + 2) * (len(taus) + 2)
+    assert {s["seed"] for s in scenes if s["T0"] == grid.fmt(T0s[0])} == {1, 2, 3}
+    assert {s["seed"] for s in scenes if s["T0"] != grid.fmt(T0s[0])} == {1}
+    assert grid.seeds_at(study, str(T0s[0])) == [1, 2, 3] and grid.seeds_at(study, T0s[1]) == [1]
 
 
 def test_tau_value() -> None:

@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from study_helpers import is_pdf, is_png, synthetic_run, synthetic_study
 
-from spinodal.analysis.study import open_study, reduce_runs, tau_label
+from spinodal.analysis.study import open_study, reduce_runs, seeds_text, tau_label
 from spinodal.cli.main import main as cli_main
 from spinodal.paper.figures import FIGURES, make_figure, save_figure
 from spinodal.paper.tables import table_i, table_ii, write_table
@@ -222,3 +222,18 @@ def test_figures_plot_the_study_data(tmp_path: Path) -> None:
         for tau in (10.0, 1e-4)  # the slow and the fast coupling of the synthetic grid
     )
     assert drawn == expected
+
+
+def test_seeds_text_names_the_temperatures_with_more_seeds() -> None:
+    def study(exists: np.ndarray) -> xr.Dataset:  # T0 x tau x seed
+        coords = {"T0": [0.6, 0.8, 1.0], "tau": [0.0, math.inf], "seed": [1, 2, 3]}
+        return xr.Dataset({"run_exists": (("T0", "tau", "seed"), exists)}, coords=coords)
+
+    one = np.zeros((3, 2, 3), dtype=bool)
+    one[:, :, 0] = True
+    assert seeds_text(study(one)) == "1"
+    more = one.copy()
+    more[1, :, :] = True  # every seed at T0 = 0.8
+    assert seeds_text(study(more)) == "1 (3 at T0 = 0.8)"
+    assert seeds_text(study(np.ones((3, 2, 3), dtype=bool))) == "3"
+    assert seeds_text(study(one).isel(seed=0, drop=True).drop_vars("run_exists")) == "1"

@@ -46,15 +46,19 @@ def _expected(runs: int, glasses: int) -> dict[str, int]:
     return counts
 
 
-@pytest.mark.parametrize("name", ["config.yaml", "paper.yaml"])
-def test_dry_runjob_counts(tmp_path: Path, name: str) -> None:
-    """1 glass per resolution and seed, 40 runs per seed, reduce, 9 figures, 2 tables."""
-    assert job_counts(tmp_path, CONFIGS / name) == _expected(runs=40, glasses=1)
+@pytest.mark.parametrize(
+    ("name", "runs", "glasses"), [("config.yaml", 56, 3), ("paper.yaml", 40, 1)]
+)
+def test_dry_runjob_counts(tmp_path: Path, name: str, runs: int, glasses: int) -> None:
+    """1 glass per resolution and seed, 40 runs per seed (the default study: 8 more for
+    each of seeds 2 and 3 at T0 = 0.8), reduce, 9 figures, 3 tables."""
+    assert job_counts(tmp_path, CONFIGS / name) == _expected(runs=runs, glasses=glasses)
 
 
 def test_dry_run_two_seeds(tmp_path: Path) -> None:
     config = yaml.safe_load((CONFIGS / "config.yaml").read_text())
     config["seeds"] = [1, 2]
+    config.pop("seeds_by_T0")
     path = tmp_path / "two_seeds.yaml"
     path.write_text(yaml.safe_dump(config))
     assert job_counts(tmp_path, path) == _expected(runs=80, glasses=2)

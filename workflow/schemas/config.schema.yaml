@@ -61,6 +61,15 @@ properties:
     uniqueItems: true
     items: {type: integer, minimum: 0}
 
+  seeds_by_T0:
+    description: glass seeds of the runs at one T0 (a key of the grid's T0), instead of seeds
+    type: object
+    additionalProperties:
+      type: array
+      minItems: 1
+      uniqueItems: true
+      items: {type: integer, minimum: 0}
+
   physics:
     type: object
     additionalProperties: false

@@ -46,6 +46,7 @@ from spinodal._version import __version__
 from spinodal.io.atomic import atomic_output
 
 __all__ = [
+    "seeds_text",
     "THERMOSTAT_LABELS",
     "iter_runs",
     "log10_tau_label",
@@ -155,8 +156,25 @@ def resolution_text(ds: xr.Dataset) -> str:
     if "t" in ds.sizes and ds.sizes["t"]:
         text += f", t_max = {float(ds.t.max()):g}"
     if "seed" in ds.dims:
-        text += f", mean of {ds.sizes['seed']} seeds"
+        text += f", mean of {seeds_text(ds)} seeds"
     return text
+
+
+def seeds_text(ds: xr.Dataset) -> str:
+    """How many glass seeds the study's runs have: "3", or "1 (3 at T0 = 0.8)" where some
+    temperatures have more (the config's ``seeds_by_T0``)."""
+    if "seed" not in ds.dims:
+        return "1"
+    if "run_exists" not in ds:
+        return str(ds.sizes["seed"])
+    per_T0 = ds["run_exists"].any("tau").sum("seed").values.astype(int)
+    common = int(np.bincount(per_T0).argmax())
+    more = [
+        f"{n} at T0 = {float(T0):g}"
+        for T0, n in zip(ds["T0"].values, per_T0, strict=True)
+        if n != common
+    ]
+    return f"{common}" + (f" ({', '.join(more)})" if more else "")
 
 
 def _attr_float(attrs: Mapping[str, Any], key: str, path: Path) -> float:

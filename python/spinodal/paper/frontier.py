@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from spinodal.analysis.study import seeds_text
 from spinodal.io.atomic import atomic_output
 from spinodal.paper.comparison import comparison_table
 from spinodal.paper.fidelity import fidelity_rows, score
@@ -110,7 +111,7 @@ def study_point(ds: xr.Dataset) -> dict[str, Any]:
         "sigma_rho": float(
             ds.attrs.get("initial_sigma_rho", ds.attrs.get("ic_sigma_rho", math.nan))
         ),
-        "seeds": int(ds.sizes.get("seed", 1)),
+        "seeds": seeds_text(ds),
     }
     row = point_row(comparison_table(ds), resolution, core_hours(ds))
     row["cpu_hours"] = cpu_hours(ds)

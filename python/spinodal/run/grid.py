@@ -126,13 +126,24 @@ def run_yaml(cfg: Mapping[str, Any], header: str) -> str:
 # The study (config/config.yaml; config/README.md)
 
 
+def seeds_at(study: Mapping[str, Any], T0: float | str) -> list[int]:
+    """The glass seeds of the runs at ``T0``: its entry in ``seeds_by_T0``, else ``seeds``."""
+    for key, seeds in (study.get("seeds_by_T0") or {}).items():
+        if math.isclose(float(key), float(T0)):
+            return list(seeds)
+    return list(study["seeds"])
+
+
 def scenes(study: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Every run of the study: dicts of the path values seed, T0, thermostat, tau."""
     grid = study["grid"]
+    by_T0 = (study.get("seeds_by_T0") or {}).values()
+    every_seed = dict.fromkeys([*study["seeds"], *(seed for seeds in by_T0 for seed in seeds)])
     return [
         {"seed": seed, "T0": fmt(T0), "thermostat": kind, "tau": tau}
-        for seed in study["seeds"]
+        for seed in every_seed
         for T0 in grid["T0"]
+        if seed in seeds_at(study, T0)
         for kind, tau in couplings(grid["tau"], grid.get("pt", True), grid.get("st", True))
     ]
 
