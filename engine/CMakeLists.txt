@@ -22,6 +22,7 @@ if(SPINODAL_MPI)
     src/mpi/distributed.cpp
     src/mpi/domain.cpp
     src/mpi/halo.cpp
+    src/mpi/neighbour_graph.cpp
     src/mpi/particle_rows.cpp)
   target_link_libraries(spinodal_engine PUBLIC MPI::MPI_CXX)
   target_compile_definitions(spinodal_engine PUBLIC SPINODAL_MPI)

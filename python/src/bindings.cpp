@@ -356,6 +356,9 @@ void bind_ranks(py::class_<Simulation>& sim) {
         d["rank"] = m.rank;
         d["ghosts"] = m.ghosts;
         d["halo_doubles"] = m.halo_doubles;
+        d["halo_particles"] = m.halo_particles;
+        d["halo_neighbours"] = m.halo_neighbours;
+        d["halo_graph_builds"] = m.halo_graph_builds;
         d["migrated"] = m.migrated;
         d["halo_redone"] = m.halo_redone;
         d["halo_selection_seconds"] = m.halo_selection_seconds;

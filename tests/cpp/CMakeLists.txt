@@ -37,4 +37,16 @@ if(SPINODAL_MPI)
       ENVIRONMENT
       "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;TMPDIR=${mpi_session_dir}")
   endforeach()
+  # The halo's neighbour graph (mpi/neighbour_graph.hpp) on 2 to 4 ranks.
+  add_executable(test_neighbour_graph test_neighbour_graph.cpp)
+  target_link_libraries(test_neighbour_graph PRIVATE spinodal_engine)
+  target_compile_options(test_neighbour_graph PRIVATE -Wall -Wextra -Wpedantic)
+  foreach(ranks 2 3 4)
+    add_test(NAME test_neighbour_graph_${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+                     ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_neighbour_graph> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(test_neighbour_graph_${ranks} PROPERTIES
+      ENVIRONMENT
+      "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;TMPDIR=${mpi_session_dir}")
+  endforeach()
 endif()

@@ -285,6 +285,14 @@ def test_model_tables() -> None:
     assert g == pytest.approx(4 * 1.02 * mpi_model.mean_h(1e5, 250))
     assert 1.0 < s < 2.0
     assert mpi_model.speed_up(1e5, 250, 1) == (0.0, 1.0)
+    # The counted volumes' model: a shell of known thickness is fitted back, and the
+    # counted neighbours are used where counted.
+    assert "Counted halo volumes" in out and "Largest speed-up" in out
+    n, delta = 100000, 0.08
+    volumes = {r: (mpi_model.shell_ghosts(delta, r) * n / r, 0.0, r - 1.0) for r in (2, 4, 8)}
+    assert mpi_model.fit_delta(n, volumes) == pytest.approx(delta, rel=1e-6)
+    assert mpi_model.neighbour_ranks(8, 0.1, volumes) == 7.0
+    assert mpi_model.neighbour_ranks(2**9, 0.1, volumes) == 3 * 3 * 3 - 1  # cubes of L/8
 
 
 @pytest.mark.parametrize(

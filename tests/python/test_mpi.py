@@ -148,6 +148,29 @@ def test_mpi_run_writes_the_serial_run_file(
     assert diffs[worst] < 1e-10, diffs
 
 
+def test_mpi_run_on_3_and_4_ranks_writes_the_serial_run_file(
+    glass_file: Path, tmp_path: Path
+) -> None:
+    """On 3 and 4 ranks (the halo over a neighbour graph that need not hold every rank):
+    the serial run file, and the two runs agree with each other as closely."""
+    cfg = _config(tmp_path)
+    serial = tmp_path / "serial.nc"
+    _run(1, cfg, glass_file, serial)
+    a = xr.open_dataset(serial)
+    runs = {}
+    for ranks in (3, 4):
+        runs[ranks] = tmp_path / f"mpi{ranks}.nc"
+        assert f"{ranks} MPI ranks" in _run(ranks, cfg, glass_file, runs[ranks])
+        b = xr.open_dataset(runs[ranks])
+        assert int(b.attrs["ranks"]) == ranks and int(b.attrs["n_particles"]) == N
+        diffs = _largest_differences(a, b)
+        worst = max(diffs, key=diffs.get)
+        print(f"{ranks} ranks: largest relative difference {diffs[worst]:.3g} ({worst})")
+        assert diffs[worst] < 1e-10, diffs
+    diffs = _largest_differences(xr.open_dataset(runs[3]), xr.open_dataset(runs[4]))
+    assert max(diffs.values()) < 1e-10, diffs
+
+
 def test_mpi_run_is_the_same_bits_on_1_and_2_threads_per_rank(
     glass_file: Path, tmp_path: Path
 ) -> None:
@@ -272,6 +295,10 @@ def test_bench_across_ranks_reports_communication_halo_and_imbalance(tmp_path: P
     assert 0 <= rec["communication_s_max"] <= 1.01 * rec["wall_s"] + 1e-3
     assert rec["imbalance"] >= 1.0 and rec["particle_imbalance"] >= 1.0
     assert rec["halo_ghosts_per_step"] > 0 and rec["halo_mb_per_step"] > 0
+    # Counted volumes: two ranks are each other's one neighbour.
+    assert rec["halo_neighbours_max"] == 1 and rec["halo_graph_builds"] >= 1
+    assert rec["halo_particles_sent_per_rank_max"] > 0
+    assert rec["halo_bytes_sent_per_rank_max"] >= 80 * rec["halo_particles_sent_per_rank_max"]
     assert "communication" in rec["split_us_per_particle_step_wall"]
 
 

@@ -32,6 +32,9 @@ struct MpiStats {
   int ranks = 1, rank = 0;
   long ghosts = 0;                      // ghosts received, summed over steps
   long halo_doubles = 0;                // doubles sent in halo exchanges, summed over steps
+  long halo_particles = 0;              // ghosts sent (per destination), summed over steps
+  long halo_neighbours = 0;             // ranks in the halo's neighbour graph (last step)
+  long halo_graph_builds = 0;           // neighbour graphs built (mpi/neighbour_graph.hpp)
   long migrated = 0;                    // particles that left this rank
   long halo_redone = 0;                 // halo exchanges redone because an h outgrew the margin
   double halo_selection_seconds = 0.0;  // choosing ghosts (in the communication time)

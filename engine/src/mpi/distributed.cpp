@@ -107,6 +107,9 @@ class Distributed final : public Decomposition {
     out.rank = domain_.rank();
     out.ghosts = h.ghosts;
     out.halo_doubles = h.sent_doubles;
+    out.halo_particles = h.sent_particles;
+    out.halo_neighbours = h.neighbour_ranks;
+    out.halo_graph_builds = h.graph_builds;
     out.migrated = migrated_;
     out.halo_redone = h.redone;
     out.halo_selection_seconds = h.selection_seconds;

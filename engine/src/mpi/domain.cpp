@@ -74,6 +74,7 @@ void Domain::partition(const std::vector<std::int64_t>& weight) {
   }
   // What whole cells allow (one cell holding everything cannot be split).
   partition_imbalance_ = std::max(1.0, *std::max_element(share.begin(), share.end()) / per_rank);
+  ++generation_;
 }
 
 void Domain::partition_all(const double* x, const double* y, const double* z, std::size_t n) {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "spinodal/mpi/exchange.hpp"
+#include "spinodal/mpi/neighbour_graph.hpp"
 #include "spinodal/mpi/particle_rows.hpp"
 
 namespace spinodal {
@@ -16,51 +17,21 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// A remote cell image that particles of one of this rank's cells may have to reach:
-// its owner, the lower corner of the image and the reach it demands (0: only the
-// sending particle's own h decides).
-struct Target {
-  int rank;
-  double lo[3];
-  double reach;
-};
+using Target = HaloTarget;
 
 constexpr int kGhostWidth = 10;  // pos, vel_pred, mass, h, u_pred, id
 
-// The cells within `radius` (in whole cells, periodic) of a cell of this rank (mine) or of
-// another rank (!mine): a box dilation of the owner mask, one axis at a time.
-std::vector<unsigned char> near_cells(const Domain& d, bool mine, double radius) {
+// The targets of this rank's cells, from both sides of a pair: remote cells whose reach
+// margin * H covers one of my cells, and remote cells within the reach of one of my cells.
+// H: the largest h of each of my cells and of each remote cell in `remote` (the
+// neighbours' cells within the graph's reach of mine, which holds every remote cell either
+// side can reach); other entries 0. Only the cells named are visited, never the whole grid.
+void halo_targets(const Domain& d, const NeighbourGraph& g, const std::vector<double>& H,
+                  const std::vector<int>& remote, double margin,
+                  std::vector<std::vector<Target>>& targets, std::vector<int>& filled) {
+  const int me = d.rank();
   const auto& nc = d.cells_per_side();
   const auto& cs = d.cell_size();
-  std::vector<unsigned char> mask(d.n_cells());
-  for (int c = 0; c < d.n_cells(); ++c) mask[c] = (d.owner_of_cell(c) == d.rank()) == mine;
-  const int stride[3] = {nc[1] * nc[2], nc[2], 1};
-  for (int a = 0; a < 3; ++a) {
-    const int k = std::min(nc[a], static_cast<int>(std::ceil(radius / cs[a])));
-    if (k == 0) continue;
-    std::vector<unsigned char> out(mask.size(), 0);
-    for (int c = 0; c < d.n_cells(); ++c) {
-      if (!mask[c]) continue;
-      const int i = (c / stride[a]) % nc[a];
-      for (int o = -k; o <= k; ++o) {
-        const int j = ((i + o) % nc[a] + nc[a]) % nc[a];
-        out[c + (j - i) * stride[a]] = 1;
-      }
-    }
-    mask.swap(out);
-  }
-  return mask;
-}
-
-// The targets of each of this rank's cells, from both sides of a pair: remote cells whose
-// reach margin * H covers the cell, and remote cells within the cell's own reach.
-// local_h: the largest h of this rank's particles in each cell; H: of every rank's.
-std::vector<std::vector<Target>> halo_targets(const Domain& d, const std::vector<double>& local_h,
-                                              const std::vector<double>& H, double margin) {
-  const int me = d.rank(), n_cells = d.n_cells();
-  const auto& nc = d.cells_per_side();
-  const auto& cs = d.cell_size();
-  std::vector<std::vector<Target>> targets(n_cells);
   auto coords = [&](int c) {
     return std::array<int, 3>{c / (nc[1] * nc[2]), (c / nc[2]) % nc[1], c % nc[2]};
   };
@@ -88,66 +59,69 @@ std::vector<std::vector<Target>> halo_targets(const Domain& d, const std::vector
           f(other, ic, raw);
         }
   };
-  // Only cells within reach of the other side's cells can have targets: a cell of one
-  // side farther than the widest reach from every cell of the other side is skipped
-  // (most of a domain's interior, and of the remote cells).
-  double H_max = 0.0;
-  for (double v : H) H_max = std::max(H_max, v);
-  const std::vector<unsigned char> near_mine = near_cells(d, true, margin * H_max);
-  const std::vector<unsigned char> near_remote = near_cells(d, false, margin * H_max);
-  for (int c = 0; c < n_cells; ++c) {
-    if (H[c] == 0.0) continue;  // empty
+  auto add = [&](int cell, const Target& t) {
+    if (targets[cell].empty()) filled.push_back(cell);
+    targets[cell].push_back(t);
+  };
+  for (int c : remote) {
+    // Remote cell c reaches margin * H[c]: my cells there must send to its owner.
     const int owner = d.owner_of_cell(c);
-    if (owner != me ? !near_mine[c] : !near_remote[c]) continue;
-    if (owner != me) {
-      // Remote cell c reaches margin * H[c]: my cells there must send to its owner.
-      visit_offsets(c, margin * H[c], [&](int mine, const std::array<int, 3>& ic, const int* raw) {
-        if (d.owner_of_cell(mine) != me || local_h[mine] == 0.0) return;
-        // c's image as seen from `mine` (which sits at the wrapped raw position).
-        Target t{owner, {}, margin * H[c]};
-        for (int a = 0; a < 3; ++a) t.lo[a] = (wrap(raw[a], a) - (raw[a] - ic[a])) * cs[a];
-        targets[mine].push_back(t);
-      });
-    } else if (local_h[c] > 0.0) {
-      // My cell c reaches margin * (its particles' h): remote cells there. Those whose own
-      // reach is at least c's already have c among their targets above, with a reach that
-      // covers every particle of c: only the narrower ones are added here.
-      visit_offsets(c, margin * H[c], [&](int other, const std::array<int, 3>&, const int* raw) {
-        const int r = d.owner_of_cell(other);
-        if (r == me || H[other] == 0.0 || H[other] >= H[c]) return;
-        Target t{r, {raw[0] * cs[0], raw[1] * cs[1], raw[2] * cs[2]}, 0.0};
-        targets[c].push_back(t);
-      });
-    }
+    visit_offsets(c, margin * H[c], [&](int mine, const std::array<int, 3>& ic, const int* raw) {
+      if (d.owner_of_cell(mine) != me || H[mine] == 0.0) return;
+      // c's image as seen from `mine` (which sits at the wrapped raw position).
+      Target t{owner, {}, margin * H[c]};
+      for (int a = 0; a < 3; ++a) t.lo[a] = (wrap(raw[a], a) - (raw[a] - ic[a])) * cs[a];
+      add(mine, t);
+    });
   }
-  return targets;
+  for (int c : g.near_remote()) {
+    if (H[c] == 0.0) continue;  // empty
+    // My cell c reaches margin * (its particles' h): remote cells there. Those whose own
+    // reach is at least c's already have c among their targets above, with a reach that
+    // covers every particle of c: only the narrower ones are added here.
+    visit_offsets(c, margin * H[c], [&](int other, const std::array<int, 3>&, const int* raw) {
+      const int r = d.owner_of_cell(other);
+      if (r == me || H[other] == 0.0 || H[other] >= H[c]) return;
+      add(c, Target{r, {raw[0] * cs[0], raw[1] * cs[1], raw[2] * cs[2]}, 0.0});
+    });
+  }
 }
 
 }  // namespace
 
 void Halo::exchange(Particles& p, const Domain& d, double margin) {
   const auto t0 = Clock::now();
-  const int size = d.size(), n_cells = d.n_cells();
+  const int size = d.size();
   const auto& cs = d.cell_size();
   n_owned_ = p.n;
-  // The largest predicted h in every cell, known to every rank.
+  if (H_.size() != static_cast<std::size_t>(d.n_cells())) {
+    H_.assign(d.n_cells(), 0.0);
+    targets_.assign(d.n_cells(), {});
+  }
+  // The largest predicted h in each of my cells.
   std::vector<int> cell(p.n);
-  std::vector<double> local_h(n_cells, 0.0), H(n_cells, 0.0);
+  double h_max = 0.0;
   for (std::size_t i = 0; i < p.n; ++i) {
     cell[i] = d.cell_of(p.pos.x()[i], p.pos.y()[i], p.pos.z()[i]);
-    local_h[cell[i]] = std::max(local_h[cell[i]], p.h[i]);
+    H_[cell[i]] = std::max(H_[cell[i]], p.h[i]);
+    h_max = std::max(h_max, p.h[i]);
   }
-  MPI_Allreduce(local_h.data(), H.data(), n_cells, MPI_DOUBLE, MPI_MAX, d.comm());
+  // No pair of the halo reaches farther than margin * (largest h anywhere).
+  MPI_Allreduce(MPI_IN_PLACE, &h_max, 1, MPI_DOUBLE, MPI_MAX, d.comm());
+  if (graph_.ensure(d, margin * h_max)) ++stats_.graph_builds;
+  stats_.neighbour_ranks = static_cast<long>(graph_.ranks().size());
+  const std::vector<int> remote = exchange_cell_h(d);
   const auto t_select = Clock::now();
 
-  const std::vector<std::vector<Target>> targets = halo_targets(d, local_h, H, margin);
+  std::vector<int> filled;
+  halo_targets(d, graph_, H_, remote, margin, targets_, filled);
 
   // Every particle against its cell's targets, each particle at most once per rank.
   send_.assign(size, {});
   std::vector<std::vector<double>> rows(size);
   std::vector<int> last(size, -1);
   for (std::size_t i = 0; i < p.n; ++i) {
-    const std::vector<Target>& ts = targets[cell[i]];
+    const std::vector<Target>& ts = targets_[cell[i]];
     if (ts.empty()) continue;
     const double x = p.pos.x()[i], y = p.pos.y()[i], z = p.pos.z()[i];
     const double own_reach = margin * p.h[i];
@@ -166,10 +140,14 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
     }
   }
   for (const auto& r : rows) stats_.sent_doubles += static_cast<long>(r.size());
+  for (const auto& list : send_) stats_.sent_particles += static_cast<long>(list.size());
+  // Back to zeros for the next exchange, touching only the cells set.
+  for (int c : filled) targets_[c].clear();
+  for (int c : remote) H_[c] = 0.0;
+  for (std::size_t i = 0; i < p.n; ++i) H_[cell[i]] = 0.0;
   stats_.selection_seconds += seconds_since(t_select);
 
-  std::vector<int> recv_rows;
-  const std::vector<double> recv = exchange_rows(d.comm(), rows, kGhostWidth, recv_rows);
+  const std::vector<double> recv = exchange_neighbour_rows(graph_, rows);
   const std::size_t n_in = recv.size() / kGhostWidth;
   resize_particles(p, n_owned_ + n_in);
   ghost_slot_.resize(n_in);
@@ -194,6 +172,25 @@ void Halo::exchange(Particles& p, const Domain& d, double margin) {
   stats_.seconds += seconds_since(t0);
 }
 
+std::vector<int> Halo::exchange_cell_h(const Domain& d) {
+  // To each neighbour, the largest h of my non-empty cells within the graph's reach of its
+  // cells, as (cell, h) pairs: all it may need of mine, since no halo reaches farther.
+  std::vector<std::vector<double>> rows(d.size());
+  for (std::size_t k = 0; k < graph_.ranks().size(); ++k) {
+    std::vector<double>& out = rows[graph_.ranks()[k]];
+    for (int c : graph_.boundary(static_cast<int>(k)))
+      if (H_[c] > 0.0) out.insert(out.end(), {static_cast<double>(c), H_[c]});
+    stats_.sent_doubles += static_cast<long>(out.size());
+  }
+  const std::vector<double> recv = exchange_neighbour_rows(graph_, rows);
+  std::vector<int> remote(recv.size() / 2);
+  for (std::size_t k = 0; k < remote.size(); ++k) {
+    remote[k] = static_cast<int>(recv[2 * k]);
+    H_[remote[k]] = recv[2 * k + 1];
+  }
+  return remote;
+}
+
 void Halo::reorder(const std::vector<std::int64_t>& order) {
   std::vector<std::size_t> where(order.size());
   for (std::size_t k = 0; k < order.size(); ++k) where[order[k]] = k;
@@ -216,8 +213,7 @@ void Halo::update_after_density(Particles& p, const Domain& d, bool velocity_gra
     }
     stats_.sent_doubles += static_cast<long>(rows[r].size());
   }
-  std::vector<int> recv_rows;
-  const std::vector<double> recv = exchange_rows(d.comm(), rows, width, recv_rows);
+  const std::vector<double> recv = exchange_neighbour_rows(graph_, rows);
   for (std::size_t k = 0; k < ghost_slot_.size(); ++k) {
     const double* row = recv.data() + k * width;
     const std::size_t i = ghost_slot_[k];
@@ -240,8 +236,7 @@ void Halo::update_ghost_values(double* values, const Domain& d) {
     for (std::size_t i : send_[r]) rows[r].push_back(values[i]);
     stats_.sent_doubles += static_cast<long>(rows[r].size());
   }
-  std::vector<int> recv_rows;
-  const std::vector<double> recv = exchange_rows(d.comm(), rows, 1, recv_rows);
+  const std::vector<double> recv = exchange_neighbour_rows(graph_, rows);
   for (std::size_t k = 0; k < ghost_slot_.size(); ++k) values[ghost_slot_[k]] = recv[k];
   stats_.seconds += seconds_since(t0);
 }

@@ -108,7 +108,7 @@ def _field(record: dict, key: str) -> str:
 
 
 def _model(args: argparse.Namespace) -> int:
-    print(mpi_model.report(args.ngb))
+    print(mpi_model.report(args.ngb, volumes_from=args.volumes))
     return 0
 
 
@@ -144,4 +144,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.set_defaults(func=_table)
     m = cases.add_parser("model", help="the scaling model of one run across MPI ranks")
     m.add_argument("--ngb", type=int, default=250, help="neighbour number (default 250)")
+    m.add_argument(
+        "--volumes",
+        type=Path,
+        nargs="+",
+        default=None,
+        help="JSON output of `spinodal bench --ranks R` runs, one or more files: the counted "
+        "halo volumes the model fits (default: those in mpi_model.MEASURED_VOLUMES)",
+    )
     m.set_defaults(func=_model)

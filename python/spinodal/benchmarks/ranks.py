@@ -13,7 +13,12 @@ costs:
   particles owned, and ``work_imbalance`` for the counted pair work the domains are cut by
   (domain.hpp, last step);
 - ``halo_ghosts_per_step`` (summed over ranks), ``halo_ghosts_per_particle`` and
-  ``halo_mb_per_step``: the halo volume.
+  ``halo_mb_per_step``: the halo volume; counted per rank and step,
+  ``halo_particles_sent_per_rank_max``/``_mean`` (ghost rows sent, one per destination),
+  ``halo_bytes_sent_per_rank_max``/``_mean`` (every halo exchange: cell h, ghost rows,
+  their density-pass values, RKL2 stage values), ``halo_neighbours_max``/``_mean`` (ranks
+  in the halo's neighbour graph, last step) and ``halo_graph_builds`` (graphs built by
+  rank 0 over the run, mpi/neighbour_graph.hpp).
 """
 
 from __future__ import annotations
@@ -45,10 +50,22 @@ def rank_figures(
     compute = sum(split[k] for k in _COMPUTE)
     ghosts = stats["ghosts"] - stats0["ghosts"]
     doubles = stats["halo_doubles"] - stats0["halo_doubles"]
-    [compute_max, comm_max, n_max, cpu_max] = sim.allreduce(
-        [compute, split["communication"], sim.n, compute_cpu], "max"
+    sent = stats["halo_particles"] - stats0["halo_particles"]
+    neighbours = stats["halo_neighbours"]
+    [compute_max, comm_max, n_max, cpu_max, sent_max, doubles_max, ngb_max] = sim.allreduce(
+        [compute, split["communication"], sim.n, compute_cpu, sent, doubles, neighbours], "max"
     )
-    [cpu_sum, compute_sum, comm_sum, ghosts_sum, doubles_sum, redone, migrated] = sim.allreduce(
+    [
+        cpu_sum,
+        compute_sum,
+        comm_sum,
+        ghosts_sum,
+        doubles_sum,
+        redone,
+        migrated,
+        sent_sum,
+        ngb_sum,
+    ] = sim.allreduce(
         [
             compute_cpu,
             compute,
@@ -57,6 +74,8 @@ def rank_figures(
             doubles,
             stats["halo_redone"] - stats0["halo_redone"],
             stats["migrated"] - stats0["migrated"],
+            sent,
+            neighbours,
         ],
         "sum",
     )
@@ -77,6 +96,13 @@ def rank_figures(
         "halo_ghosts_per_particle": round(ghosts_sum / steps / sim.n_global, 4),
         "halo_mb_per_step": round(doubles_sum * 8 / steps / 1e6, 3),
         "halo_redone": int(redone),
+        "halo_particles_sent_per_rank_max": round(sent_max / steps, 1),
+        "halo_particles_sent_per_rank_mean": round(sent_sum / ranks / steps, 1),
+        "halo_bytes_sent_per_rank_max": round(doubles_max * 8 / steps),
+        "halo_bytes_sent_per_rank_mean": round(doubles_sum * 8 / ranks / steps),
+        "halo_neighbours_max": int(ngb_max),
+        "halo_neighbours_mean": round(ngb_sum / ranks, 2),
+        "halo_graph_builds": int(stats["halo_graph_builds"]),
         "halo_selection_s_rank0": round(
             stats["halo_selection_seconds"] - stats0["halo_selection_seconds"], 4
         ),

@@ -67,6 +67,8 @@ class Domain {
   // The same for the recorded work (the particle count before any is recorded), collective.
   double work_imbalance(std::size_t n_local) const;
   long rebalances() const { return rebalances_; }
+  // Counts the partitions made: changes whenever cells may have changed owner.
+  long generation() const { return generation_; }
   // The work imbalance rebalance_if_needed last saw (before any repartition).
   double last_work_imbalance() const { return last_work_imbalance_; }
 
@@ -88,6 +90,7 @@ class Domain {
   double last_work_imbalance_ = 1.0;
   double partition_imbalance_ = 1.0;  // max over mean of the weights the last partition cut
   long rebalances_ = 0;
+  long generation_ = 0;
 };
 
 }  // namespace spinodal

@@ -1,6 +1,7 @@
-// Point-to-point exchange of rows of doubles between all ranks (MPI_Alltoallv), the one
-// communication pattern the decomposition (mpi/domain.hpp) and the halo (mpi/halo.hpp) need:
-// every rank sends a variable number of fixed-width rows to every other rank. Rows are
+// Exchange of rows of doubles between all ranks (MPI_Alltoallv), for migration
+// (mpi/domain.hpp), where a particle may go to any rank (after a repartition): every rank
+// sends a variable number of fixed-width rows to every other rank. The halo's exchanges
+// go to its neighbour ranks only (mpi/neighbour_graph.hpp). Rows are
 // doubles only; particle ids travel as their bits (exact for any int64).
 #pragma once
 

@@ -14,7 +14,9 @@
 // velocities, masses, h and predicted u (the ghosts' density-pass sums are discarded);
 // update_after_density() sends h, rho, f, div v and curl v, from which each rank computes
 // the ghosts' P, T, c and Balsara factors itself, for the force pass. RKL2 conduction adds
-// one exchange of a single value per ghost for each of its stages.
+// one exchange of a single value per ghost for each of its stages. Every exchange goes to
+// the ranks of the neighbour graph only (neighbour_graph.hpp), and the largest h of the
+// cells comes from those ranks' cells near this rank's, not from every cell.
 #pragma once
 
 #include <mpi.h>
@@ -23,6 +25,7 @@
 #include <vector>
 
 #include "spinodal/mpi/domain.hpp"
+#include "spinodal/mpi/neighbour_graph.hpp"
 #include "spinodal/particles.hpp"
 
 namespace spinodal {
@@ -30,9 +33,21 @@ namespace spinodal {
 struct HaloStats {
   long ghosts = 0;                 // ghosts received, summed over steps
   long sent_doubles = 0;           // doubles this rank sent in all exchanges
+  long sent_particles = 0;         // particles this rank sent as ghosts (counted per rank)
+  long neighbour_ranks = 0;        // neighbours in the present graph
+  long graph_builds = 0;           // neighbour graphs built
   long redone = 0;                 // exchanges redone with a wider margin
   double seconds = 0.0;            // wall time in selection and exchanges
   double selection_seconds = 0.0;  // of which choosing the ghosts (no communication)
+};
+
+// A remote cell image that particles of one of this rank's cells may have to reach:
+// its owner, the lower corner of the image and the reach it demands (0: only the
+// sending particle's own h decides).
+struct HaloTarget {
+  int rank;
+  double lo[3];
+  double reach;
 };
 
 class Halo {
@@ -53,15 +68,28 @@ class Halo {
   void drop(Particles& p);
   std::size_t n_owned() const { return n_owned_; }
   std::size_t n_ghosts() const { return ghost_slot_.size(); }
+  // Particles the last exchange sent to rank r.
+  std::size_t n_sent(int r) const {
+    return r < static_cast<int>(send_.size()) ? send_[r].size() : 0;
+  }
   const HaloStats& stats() const { return stats_; }
   HaloStats& stats() { return stats_; }
+  // The graph of the last exchange (its neighbours are the only ranks it involves).
+  const NeighbourGraph& graph() const { return graph_; }
 
  private:
+  // Sends the neighbours my cells' largest h, receives theirs into H_; returns the remote
+  // cells received.
+  std::vector<int> exchange_cell_h(const Domain& d);
+
   std::size_t n_owned_ = 0;
   std::vector<std::vector<std::size_t>> send_;  // per rank: local indices of particles sent
   std::vector<std::size_t> ghost_slot_;         // local index of every ghost, in arrival order
   std::vector<unsigned char> ghost_;
   HaloStats stats_;
+  NeighbourGraph graph_;
+  std::vector<double> H_;                         // by cell: largest h (0 outside use)
+  std::vector<std::vector<HaloTarget>> targets_;  // by cell (empty outside use)
 };
 
 // The largest h_final / h_predicted over every rank's own particles (collective).
