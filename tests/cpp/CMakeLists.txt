@@ -26,27 +26,21 @@ endif()
 if(SPINODAL_MPI)
   set(mpi_session_dir ${CMAKE_CURRENT_BINARY_DIR}/mpi_session)
   file(MAKE_DIRECTORY ${mpi_session_dir})
-  add_executable(test_mpi_step test_mpi_step.cpp)
-  target_link_libraries(test_mpi_step PRIVATE spinodal_engine)
-  target_compile_options(test_mpi_step PRIVATE -Wall -Wextra -Wpedantic)
-  foreach(ranks 1 2 3)
-    add_test(NAME test_mpi_step_${ranks}
-             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
-                     ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_mpi_step> ${MPIEXEC_POSTFLAGS})
-    set_tests_properties(test_mpi_step_${ranks} PROPERTIES
-      ENVIRONMENT
-      "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;TMPDIR=${mpi_session_dir}")
-  endforeach()
+  # One test executable run on each of the given rank counts.
+  function(add_mpi_test name)
+    add_executable(${name} ${name}.cpp)
+    target_link_libraries(${name} PRIVATE spinodal_engine)
+    target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic)
+    foreach(ranks ${ARGN})
+      add_test(NAME ${name}_${ranks}
+               COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+                       ${MPIEXEC_PREFLAGS} $<TARGET_FILE:${name}> ${MPIEXEC_POSTFLAGS})
+      set_tests_properties(${name}_${ranks} PROPERTIES
+        ENVIRONMENT
+        "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;TMPDIR=${mpi_session_dir}")
+    endforeach()
+  endfunction()
+  add_mpi_test(test_mpi_step 1 2 3)
   # The halo's neighbour graph (mpi/neighbour_graph.hpp) on 2 to 4 ranks.
-  add_executable(test_neighbour_graph test_neighbour_graph.cpp)
-  target_link_libraries(test_neighbour_graph PRIVATE spinodal_engine)
-  target_compile_options(test_neighbour_graph PRIVATE -Wall -Wextra -Wpedantic)
-  foreach(ranks 2 3 4)
-    add_test(NAME test_neighbour_graph_${ranks}
-             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
-                     ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_neighbour_graph> ${MPIEXEC_POSTFLAGS})
-    set_tests_properties(test_neighbour_graph_${ranks} PROPERTIES
-      ENVIRONMENT
-      "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;TMPDIR=${mpi_session_dir}")
-  endforeach()
+  add_mpi_test(test_neighbour_graph 2 3 4)
 endif()

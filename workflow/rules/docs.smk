@@ -38,9 +38,10 @@ DOC_PAGES = {
     "accuracy": published(rules.accuracy.output),
     "paper_check": published(rules.paper_check.output),
     "model_study": published(rules.model_study.output),
-    "paper_check_grid": published(rules.paper_check_grid.output),
     "resolution": published(rules.resolution_page.output),
 }
+if PC_GRID_CHECK is not None:
+    DOC_PAGES["paper_check_grid"] = published(rules.paper_check_grid.output)
 
 
 rule publish_page:

@@ -153,26 +153,28 @@ rule model_study:
 # The check over the whole grid in a small box at the paper's h (`grid_check` of
 # config/paper_check.yaml), with the box comparison against the check at L = 1 as
 # published (PC_PUBLISHED_CHECK).
-rule paper_check_grid:
-    input:
-        table=f"{PC_DIR}/grid_check/variant~{PC_GRID_CHECK}/paper_check.md",
-        csv=f"{PC_DIR}/grid_check/variant~{PC_GRID_CHECK}/paper_check.csv",
-        reference=PC_PUBLISHED_CHECK,
-    output:
-        table=f"{PC_DOCS}/grid_check.md",
-        csv=f"{PC_DOCS}/grid_check.csv",
-        boxes=f"{PC_DOCS}/box_comparison.md",
-    params:
-        code=module_code("spinodal.validation.box_comparison"),
-        small_box=pc_resolution("grid_check")[0],
-        large_box=pc_resolution("check")[0],
-    log:
-        "results/logs/paper_check/grid_check.log",
-    localrule: True
-    conda:
-        "../envs/spinodal.yaml"
-    shell:
-        "(cp {input.table} {output.table} && cp {input.csv} {output.csv}"
-        " && python -m spinodal.validation.box_comparison --small {input.csv}"
-        " --large {input.reference} --small-box {params.small_box}"
-        " --large-box {params.large_box} --out {output.boxes}) > {log} 2>&1"
+if PC_GRID_CHECK is not None:
+
+    rule paper_check_grid:
+        input:
+            table=f"{PC_DIR}/grid_check/variant~{PC_GRID_CHECK}/paper_check.md",
+            csv=f"{PC_DIR}/grid_check/variant~{PC_GRID_CHECK}/paper_check.csv",
+            reference=PC_PUBLISHED_CHECK,
+        output:
+            table=f"{PC_DOCS}/grid_check.md",
+            csv=f"{PC_DOCS}/grid_check.csv",
+            boxes=f"{PC_DOCS}/box_comparison.md",
+        params:
+            code=module_code("spinodal.validation.box_comparison"),
+            small_box=pc_resolution("grid_check")[0],
+            large_box=pc_resolution("check")[0],
+        log:
+            "results/logs/paper_check/grid_check.log",
+        localrule: True
+        conda:
+            "../envs/spinodal.yaml"
+        shell:
+            "(cp {input.table} {output.table} && cp {input.csv} {output.csv}"
+            " && python -m spinodal.validation.box_comparison --small {input.csv}"
+            " --large {input.reference} --small-box {params.small_box}"
+            " --large-box {params.large_box} --out {output.boxes}) > {log} 2>&1"

@@ -81,5 +81,6 @@ def pc_glass(wildcards):
 
 
 PC_CHECK = PAPER_CHECK["check"]["variant"]
-PC_GRID_CHECK = PAPER_CHECK["grid_check"]["variant"]
+# The check over the grid is optional in a paper-check file (a tiny one may leave it out).
+PC_GRID_CHECK = PAPER_CHECK.get("grid_check", {}).get("variant")
 PC_VARIANTS = list(PAPER_CHECK["variants"])
